@@ -1,1 +1,3 @@
 //! placeholder
+#![deny(missing_docs)]
+pub mod output;

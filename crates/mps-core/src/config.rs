@@ -1,0 +1,371 @@
+//! Physics and numerics options of the solver: every method choice is an enum.
+
+use crate::kernel::{Kernel, Radii};
+use crate::operators::GradientForm;
+use crate::ppe::{LinearSolver, SourceTerm};
+use crate::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// Kinematic viscosity model (SPEC §1: ν_t ∇²u).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Viscosity {
+    /// Inviscid: no viscous term is computed at all.
+    #[default]
+    None,
+    /// Laminar ν, m²/s (water at 20 °C: 1.0e-6).
+    Laminar {
+        /// ν, m²/s.
+        nu: f64,
+    },
+    /// Laminar ν plus a constant eddy viscosity ν_t, m²/s (the paper's model;
+    /// ν_t = 0.002 m²/s for its channel case).
+    ConstantEddy {
+        /// Laminar ν, m²/s. Default 1.0e-6.
+        #[serde(default = "water_nu")]
+        nu: f64,
+        /// Eddy ν_t, m²/s.
+        nu_t: f64,
+    },
+}
+
+fn water_nu() -> f64 {
+    1.0e-6
+}
+
+impl Viscosity {
+    /// The total kinematic viscosity ν + ν_t, m²/s.
+    pub fn total(&self) -> f64 {
+        match *self {
+            Viscosity::None => 0.0,
+            Viscosity::Laminar { nu } => nu,
+            Viscosity::ConstantEddy { nu, nu_t } => nu + nu_t,
+        }
+    }
+}
+
+/// Inter-particle collision model (SPEC §3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Collision {
+    /// No collision step.
+    None,
+    /// Fluid particles closer than `distance` l0 that approach each other
+    /// exchange momentum with restitution `restitution` (walls are fixed).
+    ///
+    /// References: Koshizuka, S., Nobe, A. & Oka, Y. (1998), Int. J. Numer.
+    /// Meth. Fluids 26, 751–769.
+    Koshizuka1998 {
+        /// Collision distance, in units of l0. Default 0.5.
+        #[serde(default = "default_collision_distance")]
+        distance: f64,
+        /// Coefficient of restitution, 0–1. Default 0.2.
+        #[serde(default = "default_restitution")]
+        restitution: f64,
+    },
+}
+
+impl Default for Collision {
+    /// [`Collision::Koshizuka1998`] with distance 0.5 l0 and restitution 0.2.
+    fn default() -> Self {
+        Collision::Koshizuka1998 {
+            distance: default_collision_distance(),
+            restitution: default_restitution(),
+        }
+    }
+}
+
+fn default_collision_distance() -> f64 {
+    0.5
+}
+fn default_restitution() -> f64 {
+    0.2
+}
+
+impl Collision {
+    /// (distance in l0, restitution), or None when disabled.
+    pub fn parameters(&self) -> Option<(f64, f64)> {
+        match *self {
+            Collision::None => None,
+            Collision::Koshizuka1998 {
+                distance,
+                restitution,
+            } => Some((distance, restitution)),
+        }
+    }
+}
+
+/// How Δt is chosen (SPEC §3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TimeStep {
+    /// Δt = min(Cr l0 / V_max, max_dt, c l0² / ν), V_max the fastest fluid
+    /// particle at the start of the step.
+    Adaptive {
+        /// Target Courant number Cr = Δt V_max / l0. Default 0.1.
+        #[serde(default = "default_courant")]
+        courant: f64,
+        /// Upper bound of Δt, s (used while the fluid is at rest).
+        max_dt: f64,
+        /// Viscous coefficient c of Δt ≤ c l0² / ν. Default 0.125.
+        #[serde(default = "default_viscous_number")]
+        viscous_number: f64,
+    },
+    /// A constant Δt, s; the step fails when the Courant number of the new
+    /// velocities exceeds `max_courant`.
+    Fixed {
+        /// Δt, s.
+        dt: f64,
+        /// Courant number at which the run stops with an error. Default 0.5.
+        #[serde(default = "default_max_courant")]
+        max_courant: f64,
+    },
+}
+
+fn default_courant() -> f64 {
+    0.1
+}
+fn default_viscous_number() -> f64 {
+    0.125
+}
+fn default_max_courant() -> f64 {
+    0.5
+}
+
+/// Options of the pressure solve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PpeOptions {
+    /// Right-hand side. Default [`SourceTerm::NumberDensity`] (SPEC §3).
+    #[serde(default)]
+    pub source: SourceTerm,
+    /// Linear solver. Default Jacobi-PCG, tolerance 1e-8.
+    #[serde(default)]
+    pub solver: LinearSolver,
+    /// Set negative pressures to zero after the solve (the usual MPS
+    /// choice: negative pressure pulls particles into clumps). Default true.
+    #[serde(default = "yes")]
+    pub clamp_negative: bool,
+    /// Relaxation factor applied to the density term of the source,
+    /// dimensionless, in (0, 1]; 1 is SPEC §3 as written. Default 1.
+    #[serde(default = "one")]
+    pub relaxation: f64,
+    /// Artificial compressibility α, Pa⁻¹ (Ikeda et al. 2001): the PPE
+    /// becomes ∇²p − (ρ/Δt²) α p = S. Default 0.
+    #[serde(default)]
+    pub compressibility: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// An axis-aligned box, m: a fluid particle outside it stops the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Lower-left corner (x, y), m.
+    pub min: [f64; 2],
+    /// Upper-right corner (x, y), m.
+    pub max: [f64; 2],
+}
+
+impl Bounds {
+    /// Whether `p` is inside (boundary included).
+    pub fn contains(&self, p: &Vec2) -> bool {
+        p.x >= self.min[0] && p.x <= self.max[0] && p.y >= self.min[1] && p.y <= self.max[1]
+    }
+}
+
+/// Everything the time step needs besides the particles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverConfig {
+    /// Initial particle spacing l0, m.
+    pub l0: f64,
+    /// Fluid density ρ, kg/m³.
+    pub density: f64,
+    /// Gravity g, m/s², acting in −y.
+    pub gravity: f64,
+    /// Weight function.
+    pub kernel: Kernel,
+    /// Radii of influence in units of l0.
+    pub radii: Radii,
+    /// Viscosity model.
+    pub viscosity: Viscosity,
+    /// Free-surface threshold β: n* < β n0 is surface. Default 0.97.
+    pub surface_beta: f64,
+    /// Collision model.
+    pub collision: Collision,
+    /// Time-step rule.
+    pub time_step: TimeStep,
+    /// Pressure solve.
+    pub ppe: PpeOptions,
+    /// Pressure-gradient form (default: minimum-value, SPEC §2).
+    pub gradient: GradientForm,
+    /// Fluid particles must stay inside; None disables the check.
+    pub bounds: Option<Bounds>,
+    /// Neighbour-list skin, in units of l0: lists are rebuilt once a particle
+    /// has moved half of it. Default 0.2.
+    pub skin: f64,
+}
+
+impl SolverConfig {
+    /// Defaults for spacing `l0` (m) and a maximum time step `max_dt` (s):
+    /// water (ρ = 1000 kg/m³, g = 9.81 m/s²), quartic spline, r_e = 3.1 l0,
+    /// inviscid, β = 0.97, Koshizuka (1998) collision, Cr = 0.1, Jacobi-PCG.
+    pub fn water(l0: f64, max_dt: f64) -> Self {
+        Self {
+            l0,
+            density: 1000.0,
+            gravity: 9.81,
+            kernel: Kernel::QuarticSpline,
+            radii: Radii::default(),
+            viscosity: Viscosity::None,
+            surface_beta: 0.97,
+            collision: Collision::default(),
+            time_step: TimeStep::Adaptive {
+                courant: default_courant(),
+                max_dt,
+                viscous_number: default_viscous_number(),
+            },
+            ppe: PpeOptions {
+                source: SourceTerm::NumberDensity,
+                solver: LinearSolver::default(),
+                clamp_negative: true,
+                relaxation: 1.0,
+                compressibility: 0.0,
+            },
+            gradient: GradientForm::MinimumValue,
+            bounds: None,
+            skin: 0.2,
+        }
+    }
+
+    /// Checks every value; the message names the field and what to change.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError::new(
+                    name,
+                    format!("must be finite and > 0, got {v}"),
+                ))
+            }
+        };
+        positive("particle spacing l0", self.l0)?;
+        positive("density", self.density)?;
+        if !(self.gravity.is_finite() && self.gravity >= 0.0) {
+            return Err(ConfigError::new(
+                "gravity",
+                format!("must be finite and >= 0, got {}", self.gravity),
+            ));
+        }
+        for (name, v) in [
+            ("radii.number_density", self.radii.number_density),
+            ("radii.laplacian", self.radii.laplacian),
+        ] {
+            if !(v.is_finite() && v > 1.0) {
+                return Err(ConfigError::new(
+                    name,
+                    format!("must exceed 1 (in units of l0) so a particle has neighbours, got {v}"),
+                ));
+            }
+        }
+        if !(self.surface_beta.is_finite() && (0.0..1.0).contains(&self.surface_beta)) {
+            return Err(ConfigError::new(
+                "surface_beta",
+                format!("must be in [0, 1), got {}", self.surface_beta),
+            ));
+        }
+        if self.viscosity.total() < 0.0 || !self.viscosity.total().is_finite() {
+            return Err(ConfigError::new(
+                "viscosity",
+                "ν and ν_t must be finite and >= 0".into(),
+            ));
+        }
+        if let Some((d, e)) = self.collision.parameters() {
+            if !(d > 0.0 && d < 1.0) {
+                return Err(ConfigError::new(
+                    "collision.distance",
+                    format!("must be in (0, 1) l0, got {d}"),
+                ));
+            }
+            if !(0.0..=1.0).contains(&e) {
+                return Err(ConfigError::new(
+                    "collision.restitution",
+                    format!("must be in [0, 1], got {e}"),
+                ));
+            }
+        }
+        match self.time_step {
+            TimeStep::Adaptive {
+                courant,
+                max_dt,
+                viscous_number,
+            } => {
+                positive("time_step.courant", courant)?;
+                positive("time_step.max_dt", max_dt)?;
+                positive("time_step.viscous_number", viscous_number)?;
+            }
+            TimeStep::Fixed { dt, max_courant } => {
+                positive("time_step.dt", dt)?;
+                positive("time_step.max_courant", max_courant)?;
+            }
+        }
+        if let LinearSolver::ConjugateGradient {
+            tolerance,
+            max_iterations,
+            ..
+        } = self.ppe.solver
+        {
+            if !(tolerance > 0.0 && tolerance < 1.0) {
+                return Err(ConfigError::new(
+                    "ppe.solver.tolerance",
+                    format!("must be in (0, 1), got {tolerance}"),
+                ));
+            }
+            if max_iterations == 0 {
+                return Err(ConfigError::new(
+                    "ppe.solver.max_iterations",
+                    "must be >= 1".into(),
+                ));
+            }
+        }
+        if let SourceTerm::Mixed { gamma } = self.ppe.source {
+            if !(gamma.is_finite() && gamma >= 0.0) {
+                return Err(ConfigError::new(
+                    "ppe.source.gamma",
+                    format!("must be finite and >= 0, got {gamma}"),
+                ));
+            }
+        }
+        if !(self.skin.is_finite() && self.skin >= 0.0) {
+            return Err(ConfigError::new(
+                "skin",
+                format!("must be finite and >= 0, got {}", self.skin),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// An invalid solver option.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid solver option `{field}`: {message}")]
+pub struct ConfigError {
+    /// The option.
+    pub field: &'static str,
+    /// What is wrong and what to change.
+    pub message: String,
+}
+
+impl ConfigError {
+    fn new(field: &'static str, message: String) -> Self {
+        Self { field, message }
+    }
+}

@@ -1,0 +1,213 @@
+//! Neighbour search: a cell-linked list producing flat, CSR-like lists.
+//!
+//! The uniform grid has cells of the search radius, so a particle's
+//! neighbours are in the 3×3 cells around its own. Building is O(N): a
+//! counting sort of particles into cells, then one scan per particle. Each
+//! list is sorted by index, so the summation order of every operator is the
+//! same whatever the number of threads.
+
+use crate::Vec2;
+use rayon::prelude::*;
+
+/// Particles handled by one parallel task when filling the lists. Fixed, so
+/// the work split never depends on the thread count.
+pub(crate) const BLOCK: usize = 512;
+
+/// Neighbour lists in compressed-row form: the neighbours of particle i are
+/// `indices[offsets[i]..offsets[i + 1]]`, sorted, i itself excluded.
+///
+/// Every pair closer than `radius` is listed; pairs up to `radius + skin`
+/// may be listed too, so the list stays valid while no particle has moved
+/// more than `skin / 2` since it was built (operators test the distance).
+#[derive(Debug, Clone, Default)]
+pub struct NeighbourList {
+    /// Row offsets, length N + 1.
+    pub offsets: Vec<usize>,
+    /// Neighbour indices, length offsets[N].
+    pub indices: Vec<u32>,
+    radius: f64,
+    skin: f64,
+    built_at: Vec<Vec2>,
+    // Cell-list scratch, kept between builds so rebuilding does not allocate.
+    cell_of: Vec<u32>,
+    cell_start: Vec<u32>,
+    sorted: Vec<u32>,
+    counts: Vec<usize>,
+}
+
+impl NeighbourList {
+    /// An empty list for a search radius and a skin (both m).
+    pub fn new(radius: f64, skin: f64) -> Self {
+        assert!(radius > 0.0 && skin >= 0.0, "radius must be > 0, skin >= 0");
+        Self {
+            radius,
+            skin,
+            ..Self::default()
+        }
+    }
+
+    /// The guaranteed search radius, m.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// The neighbours of particle `i`.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.indices[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    /// Number of particles the list was built for.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// Whether the list holds no particle.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Whether some particle moved more than skin / 2 since the last build
+    /// (or the particle count changed), so the list may miss a pair.
+    pub fn is_stale(&self, pos: &[Vec2]) -> bool {
+        if pos.len() != self.built_at.len() {
+            return true;
+        }
+        let limit2 = (0.5 * self.skin).powi(2);
+        pos.par_iter()
+            .zip(self.built_at.par_iter())
+            .any(|(p, q)| (p - q).norm_squared() > limit2)
+    }
+
+    /// Rebuilds if stale; returns whether it rebuilt.
+    pub fn update(&mut self, pos: &[Vec2]) -> bool {
+        if self.is_stale(pos) {
+            self.build(pos);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Rebuilds the lists for positions `pos` (all finite).
+    pub fn build(&mut self, pos: &[Vec2]) {
+        let n = pos.len();
+        let cut = self.radius + self.skin;
+        let cut2 = cut * cut;
+        self.built_at.clear();
+        self.built_at.extend_from_slice(pos);
+        self.offsets.clear();
+        self.offsets.resize(n + 1, 0);
+        if n == 0 {
+            self.indices.clear();
+            return;
+        }
+
+        // Grid over the bounding box.
+        let (mut lo, mut hi) = (pos[0], pos[0]);
+        for p in pos {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        let nx = (((hi.x - lo.x) / cut).floor() as usize + 1).max(1);
+        let ny = (((hi.y - lo.y) / cut).floor() as usize + 1).max(1);
+        let cell_xy = |p: &Vec2| {
+            let cx = (((p.x - lo.x) / cut) as usize).min(nx - 1);
+            let cy = (((p.y - lo.y) / cut) as usize).min(ny - 1);
+            (cx, cy)
+        };
+
+        // Counting sort of particles into cells (stable: indices ascending).
+        self.cell_of.clear();
+        self.cell_of.extend(pos.iter().map(|p| {
+            let (cx, cy) = cell_xy(p);
+            (cy * nx + cx) as u32
+        }));
+        self.cell_start.clear();
+        self.cell_start.resize(nx * ny + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..nx * ny {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.sorted.clear();
+        self.sorted.resize(n, 0);
+        {
+            let mut fill = self.cell_start.clone();
+            for (i, &c) in self.cell_of.iter().enumerate() {
+                self.sorted[fill[c as usize] as usize] = i as u32;
+                fill[c as usize] += 1;
+            }
+        }
+
+        let cell_start = &self.cell_start;
+        let sorted = &self.sorted;
+        let cell_of = &self.cell_of;
+        let scan = |i: usize, visit: &mut dyn FnMut(u32)| {
+            let c = cell_of[i] as usize;
+            let (cx, cy) = (c % nx, c / nx);
+            let pi = pos[i];
+            for yy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                for xx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                    let cc = yy * nx + xx;
+                    for &j in &sorted[cell_start[cc] as usize..cell_start[cc + 1] as usize] {
+                        if j as usize != i && (pos[j as usize] - pi).norm_squared() < cut2 {
+                            visit(j);
+                        }
+                    }
+                }
+            }
+        };
+
+        // Pass 1: counts.
+        self.counts.clear();
+        self.counts.resize(n, 0);
+        self.counts.par_iter_mut().enumerate().for_each(|(i, c)| {
+            let mut k = 0;
+            scan(i, &mut |_| k += 1);
+            *c = k;
+        });
+        for i in 0..n {
+            self.offsets[i + 1] = self.offsets[i] + self.counts[i];
+        }
+
+        // Pass 2: fill, one block of rows per task, each writing its own slice.
+        self.indices.clear();
+        self.indices.resize(self.offsets[n], 0);
+        par_fill_rows(&self.offsets, &mut self.indices, |i, row| {
+            let mut k = 0;
+            scan(i, &mut |j| {
+                row[k] = j;
+                k += 1;
+            });
+            row.sort_unstable();
+        });
+    }
+}
+
+/// Fills the rows of a CSR array in parallel: `fill(i, row)` writes row i,
+/// `data[offsets[i]..offsets[i + 1]]`. Rows are grouped in fixed blocks of
+/// [`BLOCK`], so the split does not depend on the thread count.
+pub(crate) fn par_fill_rows<T: Send>(
+    offsets: &[usize],
+    data: &mut [T],
+    fill: impl Fn(usize, &mut [T]) + Sync,
+) {
+    let n = offsets.len() - 1;
+    let base0 = offsets[0];
+    let mut blocks = Vec::with_capacity(n.div_ceil(BLOCK));
+    let mut rest = &mut data[..offsets[n] - base0];
+    for b in (0..n).step_by(BLOCK) {
+        let e = (b + BLOCK).min(n);
+        let (head, tail) = rest.split_at_mut(offsets[e] - offsets[b]);
+        blocks.push((b, e, head));
+        rest = tail;
+    }
+    blocks.into_par_iter().for_each(|(b, e, out)| {
+        let base = offsets[b];
+        for i in b..e {
+            fill(i, &mut out[offsets[i] - base..offsets[i + 1] - base]);
+        }
+    });
+}

@@ -1,0 +1,594 @@
+//! The pressure Poisson equation (SPEC §3, step 3): assembly and solve.
+//!
+//! For every fluid or wall particle i not on the free surface,
+//! <∇²p>_i = S_i. With the Laplacian of SPEC §2 and the sign flipped this is
+//! the symmetric system
+//!
+//! ```text
+//!   Σ_j w_ij (p_i − p_j) = −S_i / f,     f = 2d / (λ n0)
+//!   A_ii = Σ_j w_ij (fluid and wall j),  A_ij = −w_ij (j unknown)
+//! ```
+//!
+//! Surface particles (p = 0) are removed from the unknowns and only add to
+//! A_ii, so A is diagonally dominant; it is positive definite when every
+//! connected group of unknowns touches the surface. A group that does not (a
+//! droplet whose particles all look interior, or a sealed box) has its
+//! pressure fixed by pinning its lowest-index particle to p = 0.
+
+use crate::neighbours::{par_fill_rows, NeighbourList, BLOCK};
+use crate::operators::{Operators, DIM};
+use crate::particles::Kind;
+use crate::Vec2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The right-hand side S of the PPE.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SourceTerm {
+    /// S = −(ρ / Δt²)(n* − n0) / n0 (SPEC §3; Koshizuka & Oka 1996).
+    #[default]
+    NumberDensity,
+    /// S = (ρ / Δt) ∇·u* − γ (ρ / Δt²)(n* − n0) / n0: velocity divergence
+    /// plus a weighted density term, which smooths the pressure.
+    ///
+    /// References: Tanaka, M. & Masunaga, T. (2010), J. Comput. Phys. 229;
+    /// Kondo, M. & Koshizuka, S. (2011), Int. J. Numer. Meth. Fluids 65.
+    Mixed {
+        /// γ, dimensionless, typically 0.01–0.05.
+        gamma: f64,
+    },
+}
+
+/// The preconditioner of the conjugate-gradient solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Preconditioner {
+    /// Diagonal scaling.
+    #[default]
+    Jacobi,
+}
+
+/// The linear solver of the PPE.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LinearSolver {
+    /// Preconditioned conjugate gradient, warm-started from the previous
+    /// pressure; converged when ‖b − A p‖ ≤ tolerance ‖b‖.
+    ConjugateGradient {
+        /// Relative residual tolerance. Default 1e-8.
+        #[serde(default = "default_tolerance")]
+        tolerance: f64,
+        /// Iteration cap; reaching it is a [`PpeError::NotConverged`]. Default 10 000.
+        #[serde(default = "default_max_iterations")]
+        max_iterations: usize,
+        /// Default Jacobi.
+        #[serde(default)]
+        preconditioner: Preconditioner,
+    },
+    /// Sparse Cholesky factorisation (faer), exact up to round-off.
+    Cholesky,
+}
+
+fn default_tolerance() -> f64 {
+    1e-8
+}
+fn default_max_iterations() -> usize {
+    10_000
+}
+
+impl Default for LinearSolver {
+    fn default() -> Self {
+        LinearSolver::ConjugateGradient {
+            tolerance: default_tolerance(),
+            max_iterations: default_max_iterations(),
+            preconditioner: Preconditioner::Jacobi,
+        }
+    }
+}
+
+/// What a solve did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PpeInfo {
+    /// Number of unknowns (fluid and wall particles off the surface).
+    pub unknowns: usize,
+    /// Iterations (0 for Cholesky or a zero right-hand side).
+    pub iterations: usize,
+    /// Final relative residual ‖b − A p‖ / ‖b‖.
+    pub residual: f64,
+    /// Groups of unknowns without a surface particle, pinned to p = 0.
+    pub pinned_groups: usize,
+}
+
+/// A failed pressure solve.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PpeError {
+    /// CG reached its iteration cap.
+    #[error("PPE did not converge: relative residual {residual:.3e} after {iterations} iterations (tolerance {tolerance:.1e}); raise numerics.ppe max_iterations, loosen the tolerance, or reduce the time step")]
+    NotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Relative residual reached.
+        residual: f64,
+        /// Tolerance asked for.
+        tolerance: f64,
+    },
+    /// The factorisation or the iteration broke down (matrix not SPD or non-finite values).
+    #[error("PPE solver broke down: {0}")]
+    Breakdown(String),
+}
+
+/// A sparse symmetric matrix in compressed-row form.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CsrMatrix {
+    /// Row offsets, length n + 1.
+    pub row_ptr: Vec<usize>,
+    /// (column, value) pairs, columns ascending within each row.
+    pub entries: Vec<(u32, f64)>,
+}
+
+impl CsrMatrix {
+    /// Number of rows.
+    pub fn n(&self) -> usize {
+        self.row_ptr.len().saturating_sub(1)
+    }
+
+    /// y = A x, rows in parallel (each row sums in a fixed order).
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
+            for (k, yi) in out.iter_mut().enumerate() {
+                let i = b * BLOCK + k;
+                let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
+                *yi = self.entries[s..e]
+                    .iter()
+                    .map(|&(c, v)| v * x[c as usize])
+                    .sum();
+            }
+        });
+    }
+}
+
+/// The assembled PPE and the scratch of its solvers, kept between steps.
+#[derive(Debug, Clone, Default)]
+pub struct PpeSystem {
+    /// A, over the unknowns.
+    pub matrix: CsrMatrix,
+    /// Right-hand side b.
+    pub rhs: Vec<f64>,
+    /// Particle index of each unknown.
+    pub particle_of: Vec<u32>,
+    /// Unknown index of each particle, or `u32::MAX`.
+    pub unknown_of: Vec<u32>,
+    /// A_ii − Σ_j |A_ij| of each unknown: its coupling to fixed pressures
+    /// (surface neighbours, compressibility).
+    dirichlet: Vec<f64>,
+    diag: Vec<f64>,
+    counts: Vec<usize>,
+    pinned: Vec<u32>,
+    x: Vec<f64>,
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    partial: Vec<f64>,
+    grounded: Vec<bool>,
+    stack: Vec<u32>,
+}
+
+/// Inputs of one assembly.
+#[derive(Debug, Clone, Copy)]
+pub struct PpeInput<'a> {
+    /// Positions r*, m.
+    pub pos: &'a [Vec2],
+    /// Velocities u*, m/s (used by [`SourceTerm::Mixed`]).
+    pub vel: &'a [Vec2],
+    /// Kinds.
+    pub kind: &'a [Kind],
+    /// Free-surface flags (p = 0).
+    pub surface: &'a [bool],
+    /// Number density n* at r*.
+    pub number_density: &'a [f64],
+    /// Neighbour lists valid at r*.
+    pub neighbours: &'a NeighbourList,
+    /// The operator weights.
+    pub ops: &'a Operators,
+    /// Density ρ, kg/m³.
+    pub density: f64,
+    /// Time step Δt, s.
+    pub dt: f64,
+    /// The source term.
+    pub source: SourceTerm,
+    /// Relaxation factor of the density term, dimensionless (1 = SPEC §3 as written).
+    pub relaxation: f64,
+    /// Artificial compressibility α, Pa⁻¹: adds −(ρ/Δt²) α p to the left side.
+    pub compressibility: f64,
+}
+
+impl PpeSystem {
+    /// An empty system.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of unknowns of the last assembly.
+    pub fn unknowns(&self) -> usize {
+        self.particle_of.len()
+    }
+
+    /// Assembles A and b from the particles (SPEC §3, step 3).
+    pub fn assemble(&mut self, inp: &PpeInput<'_>) {
+        let n = inp.pos.len();
+        let is_unknown = |i: usize| inp.kind[i].has_pressure() && !inp.surface[i];
+        self.unknown_of.clear();
+        self.unknown_of.resize(n, u32::MAX);
+        self.particle_of.clear();
+        for i in 0..n {
+            if is_unknown(i) {
+                self.unknown_of[i] = self.particle_of.len() as u32;
+                self.particle_of.push(i as u32);
+            }
+        }
+        let m = self.particle_of.len();
+        let ops = inp.ops;
+        let re2 = ops.lattice.re_lap * ops.lattice.re_lap;
+        let (pos, nb) = (inp.pos, inp.neighbours);
+        let unknown_of = &self.unknown_of;
+        let particle_of = &self.particle_of;
+
+        // Row lengths: the diagonal plus the unknown neighbours inside r_e.
+        let a = &mut self.matrix;
+        a.row_ptr.clear();
+        a.row_ptr.resize(m + 1, 0);
+        self.counts.clear();
+        self.counts.resize(m, 0);
+        self.counts.par_iter_mut().enumerate().for_each(|(u, c)| {
+            let i = particle_of[u] as usize;
+            let k = nb
+                .of(i)
+                .iter()
+                .filter(|&&j| {
+                    unknown_of[j as usize] != u32::MAX
+                        && (pos[j as usize] - pos[i]).norm_squared() < re2
+                })
+                .count();
+            *c = k + 1;
+        });
+        for u in 0..m {
+            a.row_ptr[u + 1] = a.row_ptr[u] + self.counts[u];
+        }
+        a.entries.clear();
+        a.entries.resize(a.row_ptr[m], (0, 0.0));
+
+        // Artificial compressibility on the diagonal (Ikeda et al. 2001); it
+        // also grounds a group with no free surface.
+        let compressible =
+            inp.compressibility * inp.density / (inp.dt * inp.dt * ops.laplacian_factor());
+        // Rows filled in parallel; the diagonal goes in its sorted place
+        // (unknowns are numbered in particle order, neighbour lists are sorted).
+        par_fill_rows(&a.row_ptr, &mut a.entries, |u, row| {
+            let i = particle_of[u] as usize;
+            let mut diag = 0.0;
+            let mut k = 0;
+            let mut diag_at = None;
+            for &j in nb.of(i) {
+                let j = j as usize;
+                if !inp.kind[j].has_pressure() {
+                    continue;
+                }
+                let w = ops.weight_lap((pos[j] - pos[i]).norm());
+                if w <= 0.0 {
+                    continue;
+                }
+                diag += w;
+                if unknown_of[j] != u32::MAX {
+                    if diag_at.is_none() && j > i {
+                        diag_at = Some(k);
+                        k += 1;
+                    }
+                    row[k] = (unknown_of[j], -w);
+                    k += 1;
+                }
+            }
+            let d = diag_at.unwrap_or(k);
+            row[d] = (u as u32, diag + compressible);
+        });
+
+        // Diagonal, Dirichlet coupling and right-hand side.
+        self.diag.clear();
+        self.diag.resize(m, 0.0);
+        self.dirichlet.clear();
+        self.dirichlet.resize(m, 0.0);
+        self.rhs.clear();
+        self.rhs.resize(m, 0.0);
+        let a = &self.matrix;
+        let lat = ops.lattice;
+        let f = ops.laplacian_factor();
+        let rho = inp.density;
+        let dt = inp.dt;
+        self.diag
+            .par_iter_mut()
+            .zip(self.dirichlet.par_iter_mut())
+            .zip(self.rhs.par_iter_mut())
+            .enumerate()
+            .for_each(|(u, ((d, dw), b))| {
+                let i = particle_of[u] as usize;
+                let (s, e) = (a.row_ptr[u], a.row_ptr[u + 1]);
+                let mut off = 0.0;
+                for &(c, v) in &a.entries[s..e] {
+                    if c as usize == u {
+                        *d = v;
+                    } else {
+                        off -= v;
+                    }
+                }
+                *dw = *d - off;
+                let compression = (inp.number_density[i] - lat.n0) / lat.n0;
+                let compression = compression * inp.relaxation;
+                let source = match inp.source {
+                    SourceTerm::NumberDensity => -(rho / (dt * dt)) * compression,
+                    SourceTerm::Mixed { gamma } => {
+                        (rho / dt) * divergence(i, inp.vel, pos, nb.of(i), ops)
+                            - gamma * (rho / (dt * dt)) * compression
+                    }
+                };
+                *b = -source / f;
+            });
+        self.pin_ungrounded_groups();
+    }
+
+    /// Pins one particle of every group of unknowns that has no Dirichlet
+    /// coupling, so that A stays positive definite.
+    fn pin_ungrounded_groups(&mut self) {
+        let m = self.unknowns();
+        let a = &mut self.matrix;
+        self.grounded.clear();
+        self.grounded.resize(m, false);
+        self.stack.clear();
+        // Relative threshold: a coupling below round-off of the diagonal is none.
+        for u in 0..m {
+            if self.dirichlet[u] > 1e-12 * self.diag[u] {
+                self.grounded[u] = true;
+                self.stack.push(u as u32);
+            }
+        }
+        flood(a, &mut self.grounded, &mut self.stack);
+        self.pinned.clear();
+        for u in 0..m {
+            if self.grounded[u] {
+                continue;
+            }
+            // Mark u's whole group first, then pin u: identity row and
+            // column, p_u = 0.
+            self.grounded[u] = true;
+            self.stack.push(u as u32);
+            flood(a, &mut self.grounded, &mut self.stack);
+            self.pinned.push(u as u32);
+            for k in a.row_ptr[u]..a.row_ptr[u + 1] {
+                let c = a.entries[k].0 as usize;
+                if c == u {
+                    a.entries[k].1 = 1.0;
+                } else {
+                    a.entries[k].1 = 0.0;
+                    for e in &mut a.entries[a.row_ptr[c]..a.row_ptr[c + 1]] {
+                        if e.0 as usize == u {
+                            e.1 = 0.0;
+                        }
+                    }
+                }
+            }
+            self.diag[u] = 1.0;
+            self.rhs[u] = 0.0;
+        }
+    }
+
+    /// Solves A p = b. `pressure` holds the initial guess for each particle
+    /// on entry (warm start) and the solution on exit; surface particles get 0.
+    pub fn solve(
+        &mut self,
+        solver: &LinearSolver,
+        pressure: &mut [f64],
+    ) -> Result<PpeInfo, PpeError> {
+        let m = self.unknowns();
+        if let Some(u) = self.rhs.iter().position(|b| !b.is_finite()) {
+            return Err(PpeError::Breakdown(format!(
+                "the source term of particle {} is not finite (coincident particles or a blow-up)",
+                self.particle_of[u]
+            )));
+        }
+        self.x.clear();
+        self.x
+            .extend(self.particle_of.iter().map(|&i| pressure[i as usize]));
+        for &u in &self.pinned {
+            self.x[u as usize] = 0.0;
+        }
+        let mut info = PpeInfo {
+            unknowns: m,
+            pinned_groups: self.pinned.len(),
+            ..PpeInfo::default()
+        };
+        if m > 0 {
+            match *solver {
+                LinearSolver::ConjugateGradient {
+                    tolerance,
+                    max_iterations,
+                    ..
+                } => {
+                    let (it, res) = self.pcg(tolerance, max_iterations)?;
+                    info.iterations = it;
+                    info.residual = res;
+                }
+                LinearSolver::Cholesky => {
+                    self.cholesky()?;
+                    info.residual = self.relative_residual();
+                }
+            }
+        }
+        pressure.iter_mut().for_each(|p| *p = 0.0);
+        for (u, &i) in self.particle_of.iter().enumerate() {
+            pressure[i as usize] = self.x[u];
+        }
+        Ok(info)
+    }
+
+    /// ‖b − A x‖ / ‖b‖ of the current solution.
+    fn relative_residual(&mut self) -> f64 {
+        let m = self.unknowns();
+        self.q.resize(m, 0.0);
+        self.matrix.mul_vec(&self.x, &mut self.q);
+        for u in 0..m {
+            self.q[u] = self.rhs[u] - self.q[u];
+        }
+        let bn = dot(&self.rhs, &self.rhs, &mut self.partial).sqrt();
+        let rn = dot(&self.q, &self.q, &mut self.partial).sqrt();
+        if bn > 0.0 {
+            rn / bn
+        } else {
+            rn
+        }
+    }
+
+    /// Jacobi-preconditioned conjugate gradient from the guess in `x`.
+    fn pcg(&mut self, tol: f64, max_it: usize) -> Result<(usize, f64), PpeError> {
+        let m = self.unknowns();
+        let (a, b) = (&self.matrix, &self.rhs);
+        let (x, r, z, p, q) = (
+            &mut self.x,
+            &mut self.r,
+            &mut self.z,
+            &mut self.p,
+            &mut self.q,
+        );
+        for v in [&mut *r, &mut *z, &mut *p, &mut *q] {
+            v.clear();
+            v.resize(m, 0.0);
+        }
+        let partial = &mut self.partial;
+        let bnorm = dot(b, b, partial).sqrt();
+        if bnorm == 0.0 {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            return Ok((0, 0.0));
+        }
+        a.mul_vec(x, q);
+        r.par_iter_mut()
+            .zip(b.par_iter().zip(q.par_iter()))
+            .for_each(|(ri, (bi, qi))| *ri = bi - qi);
+        let diag = &self.diag;
+        let precondition = |r: &[f64], z: &mut [f64]| {
+            z.par_iter_mut()
+                .zip(r.par_iter().zip(diag.par_iter()))
+                .for_each(|(zi, (ri, di))| *zi = ri / di);
+        };
+        precondition(r, z);
+        p.copy_from_slice(z);
+        let mut rz = dot(r, z, partial);
+        let mut res = dot(r, r, partial).sqrt() / bnorm;
+        let mut it = 0;
+        while res > tol {
+            if it >= max_it {
+                return Err(PpeError::NotConverged {
+                    iterations: it,
+                    residual: res,
+                    tolerance: tol,
+                });
+            }
+            a.mul_vec(p, q);
+            let pq = dot(p, q, partial);
+            if !(pq > 0.0) || !rz.is_finite() {
+                return Err(PpeError::Breakdown(format!(
+                    "conjugate gradient: p·Ap = {pq:e} at iteration {it} (matrix not positive definite or non-finite input)"
+                )));
+            }
+            let alpha = rz / pq;
+            x.par_iter_mut()
+                .zip(p.par_iter())
+                .for_each(|(xi, pi)| *xi += alpha * pi);
+            r.par_iter_mut()
+                .zip(q.par_iter())
+                .for_each(|(ri, qi)| *ri -= alpha * qi);
+            precondition(r, z);
+            let rz_new = dot(r, z, partial);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            p.par_iter_mut()
+                .zip(z.par_iter())
+                .for_each(|(pi, zi)| *pi = zi + beta * *pi);
+            res = dot(r, r, partial).sqrt() / bnorm;
+            it += 1;
+        }
+        Ok((it, res))
+    }
+
+    /// Sparse Cholesky (faer, sequential so results do not depend on threads).
+    fn cholesky(&mut self) -> Result<(), PpeError> {
+        use faer::linalg::solvers::Solve;
+        use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+        use faer::sparse::{SparseColMat, Triplet};
+        let m = self.unknowns();
+        let a = &self.matrix;
+        let mut trips = Vec::with_capacity(a.entries.len() / 2 + m);
+        for u in 0..m {
+            for &(c, v) in &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]] {
+                let c = c as usize;
+                if c == u || (c > u && v != 0.0) {
+                    // Row-major upper = column-major lower of the symmetric A.
+                    trips.push(Triplet::new(c, u, v));
+                }
+            }
+        }
+        let brk = |e: &dyn std::fmt::Debug| PpeError::Breakdown(format!("Cholesky: {e:?}"));
+        let mat =
+            SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &trips).map_err(|e| brk(&e))?;
+        faer::set_global_parallelism(faer::Par::Seq);
+        let sym = SymbolicLlt::try_new(mat.symbolic(), faer::Side::Lower).map_err(|e| brk(&e))?;
+        let llt = Llt::try_new_with_symbolic(sym, mat.as_ref(), faer::Side::Lower)
+            .map_err(|e| brk(&e))?;
+        let mut rhs = faer::Mat::<f64>::from_fn(m, 1, |i, _| self.rhs[i]);
+        llt.solve_in_place(rhs.as_mut());
+        for u in 0..m {
+            self.x[u] = rhs[(u, 0)];
+        }
+        Ok(())
+    }
+}
+
+/// <∇·u>_i = (d / n0) Σ_{j≠i} (u_j − u_i)·r_ij w_ij / |r_ij|² (number-density radius).
+pub fn divergence(i: usize, vel: &[Vec2], pos: &[Vec2], nbrs: &[u32], ops: &Operators) -> f64 {
+    let re = ops.lattice.re_n;
+    let mut s = 0.0;
+    for &j in nbrs {
+        let j = j as usize;
+        let rij = pos[j] - pos[i];
+        let r2 = rij.norm_squared();
+        let w = ops.kernel.weight(r2.sqrt(), re);
+        if w > 0.0 && r2 > 0.0 {
+            s += (vel[j] - vel[i]).dot(&rij) * w / r2;
+        }
+    }
+    s * DIM / ops.lattice.n0
+}
+
+/// Marks every unknown connected to one on `stack` through nonzero
+/// off-diagonal entries.
+fn flood(a: &CsrMatrix, mark: &mut [bool], stack: &mut Vec<u32>) {
+    while let Some(u) = stack.pop() {
+        let u = u as usize;
+        for &(c, v) in &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]] {
+            let c = c as usize;
+            if !mark[c] && v != 0.0 {
+                mark[c] = true;
+                stack.push(c as u32);
+            }
+        }
+    }
+}
+
+/// x·y summed over fixed chunks, then the chunk sums in order: the same
+/// bits at any thread count.
+fn dot(x: &[f64], y: &[f64], partial: &mut Vec<f64>) -> f64 {
+    const CHUNK: usize = 4096;
+    x.par_chunks(CHUNK)
+        .zip(y.par_chunks(CHUNK))
+        .map(|(a, b)| a.iter().zip(b).map(|(u, v)| u * v).sum::<f64>())
+        .collect_into_vec(partial);
+    partial.iter().sum()
+}

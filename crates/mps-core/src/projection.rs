@@ -1,0 +1,536 @@
+//! The projection (fractional-step) time step of SPEC §3, as named stages:
+//! predict (viscosity, gravity) → collide → number density and surface →
+//! PPE → correct → check.
+
+use crate::config::{ConfigError, SolverConfig, TimeStep};
+use crate::kernel::LatticeConstants;
+use crate::neighbours::NeighbourList;
+use crate::operators::{GradientForm, Operators};
+use crate::particles::{Kind, Particles};
+use crate::ppe::{PpeError, PpeInput, PpeSystem};
+use crate::Vec2;
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+
+/// What one step did: the figures every run records (issue: per-step log).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepRecord {
+    /// Step number, from 1.
+    pub step: usize,
+    /// Time at the end of the step, s.
+    pub time: f64,
+    /// Δt, s.
+    pub dt: f64,
+    /// Courant number Δt V_max / l0 with V_max of the new velocities.
+    pub courant: f64,
+    /// Largest fluid speed at the end of the step, m/s.
+    pub max_speed: f64,
+    /// PPE unknowns.
+    pub ppe_unknowns: usize,
+    /// PPE iterations (0 for a direct solve).
+    pub ppe_iterations: usize,
+    /// PPE relative residual.
+    pub ppe_residual: f64,
+    /// Groups without a free surface whose pressure was pinned.
+    pub ppe_pinned_groups: usize,
+    /// Fluid particles.
+    pub fluid: usize,
+    /// Fluid particles flagged as free surface.
+    pub surface: usize,
+    /// Kinetic energy Σ ½ m |u|² of the fluid, J per metre of depth.
+    pub kinetic_energy: f64,
+    /// Potential energy Σ m g y of the fluid, J per metre of depth.
+    pub potential_energy: f64,
+    /// Wall-clock time of each stage.
+    pub timing: StageTimes,
+}
+
+/// Wall-clock time of the stages of one step (for benchmarks, not physics).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StageTimes {
+    /// Neighbour-list updates.
+    pub neighbours: Duration,
+    /// Predictor and collision.
+    pub predict: Duration,
+    /// Number density, surface detection and PPE assembly.
+    pub ppe_assembly: Duration,
+    /// The linear solve.
+    pub ppe_solve: Duration,
+    /// Gradient correction and checks.
+    pub correct: Duration,
+}
+
+impl StageTimes {
+    /// Sum of the stages.
+    pub fn total(&self) -> Duration {
+        self.neighbours + self.predict + self.ppe_assembly + self.ppe_solve + self.correct
+    }
+}
+
+/// Why a step failed. The particle state is left as it was at the failure,
+/// so the caller can write it out for diagnosis.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// A value became NaN or infinite.
+    #[error("step {step}: {quantity} of particle {particle} is not finite ({value}); reduce the time step (Courant number) or refine the spacing")]
+    NonFinite {
+        /// Step number.
+        step: usize,
+        /// Particle index.
+        particle: usize,
+        /// Which field.
+        quantity: &'static str,
+        /// The value (a NaN or ±inf, or its first non-finite component).
+        value: f64,
+    },
+    /// A fluid particle left the domain bounds.
+    #[error("step {step}: fluid particle {particle} left the domain at ({x:.4}, {y:.4}) m; enlarge the domain or check walls and the time step")]
+    LeftDomain {
+        /// Step number.
+        step: usize,
+        /// Particle index.
+        particle: usize,
+        /// Position x, m.
+        x: f64,
+        /// Position y, m.
+        y: f64,
+    },
+    /// The Courant number exceeded the limit of a fixed time step.
+    #[error("step {step}: Courant number {courant:.3} exceeds the limit {limit} of the fixed time step Δt = {dt:e} s; reduce Δt or use the adaptive time step")]
+    CourantExceeded {
+        /// Step number.
+        step: usize,
+        /// Courant number reached.
+        courant: f64,
+        /// Its limit.
+        limit: f64,
+        /// Δt, s.
+        dt: f64,
+    },
+    /// The pressure solve failed.
+    #[error("step {step}: {source}")]
+    Ppe {
+        /// Step number.
+        step: usize,
+        /// What the solver said.
+        source: PpeError,
+    },
+}
+
+/// A running simulation: particles, options, and the reusable workspace.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    /// The particle state.
+    pub particles: Particles,
+    config: SolverConfig,
+    ops: Operators,
+    time: f64,
+    step: usize,
+    neighbours: NeighbourList,
+    ppe: PpeSystem,
+    scratch: Vec<Vec2>,
+    minimum: Vec<f64>,
+}
+
+impl Simulation {
+    /// A simulation of `particles` with `config` (validated here).
+    pub fn new(particles: Particles, config: SolverConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let lattice = LatticeConstants::new(config.kernel, config.l0, config.radii);
+        let ops = Operators::new(config.kernel, lattice);
+        let neighbours = NeighbourList::new(lattice.re_max(), config.skin * config.l0);
+        let mut sim = Self {
+            particles,
+            config,
+            ops,
+            time: 0.0,
+            step: 0,
+            neighbours,
+            ppe: PpeSystem::new(),
+            scratch: Vec::new(),
+            minimum: Vec::new(),
+        };
+        sim.neighbours.build(&sim.particles.pos);
+        sim.update_number_density();
+        Ok(sim)
+    }
+
+    /// The options.
+    pub fn config(&self) -> &SolverConfig {
+        &self.config
+    }
+
+    /// The operator weights (kernel, n0, λ).
+    pub fn operators(&self) -> &Operators {
+        &self.ops
+    }
+
+    /// The neighbour lists (valid within their skin).
+    pub fn neighbours(&self) -> &NeighbourList {
+        &self.neighbours
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps done.
+    pub fn steps(&self) -> usize {
+        self.step
+    }
+
+    /// Mass of one particle per metre of depth, ρ l0², kg/m.
+    pub fn particle_mass(&self) -> f64 {
+        self.config.density * self.config.l0 * self.config.l0
+    }
+
+    /// (kinetic, potential) energy of the fluid, J per metre of depth.
+    pub fn energy(&self) -> (f64, f64) {
+        let m = self.particle_mass();
+        let g = self.config.gravity;
+        let p = &self.particles;
+        p.fluid_indices().fold((0.0, 0.0), |(k, u), i| {
+            (
+                k + 0.5 * m * p.vel[i].norm_squared(),
+                u + m * g * p.pos[i].y,
+            )
+        })
+    }
+
+    fn max_fluid_speed(&self) -> f64 {
+        let p = &self.particles;
+        p.vel
+            .par_iter()
+            .zip(p.kind.par_iter())
+            .filter(|(_, &k)| k == Kind::Fluid)
+            .map(|(v, _)| v.norm())
+            .reduce(|| 0.0, f64::max)
+    }
+
+    /// Δt of the next step (SPEC §3: Cr = Δt V_max / l0 ≤ Cr_target, viscous limit).
+    pub fn next_dt(&self) -> f64 {
+        match self.config.time_step {
+            TimeStep::Fixed { dt, .. } => dt,
+            TimeStep::Adaptive {
+                courant,
+                max_dt,
+                viscous_number,
+            } => {
+                let l0 = self.config.l0;
+                let mut dt = max_dt;
+                let v = self.max_fluid_speed();
+                if v > 0.0 {
+                    dt = dt.min(courant * l0 / v);
+                }
+                let nu = self.config.viscosity.total();
+                if nu > 0.0 {
+                    dt = dt.min(viscous_number * l0 * l0 / nu);
+                }
+                dt
+            }
+        }
+    }
+
+    /// Number density of every particle at the current positions.
+    fn update_number_density(&mut self) {
+        let (ops, nb, pos) = (&self.ops, &self.neighbours, &self.particles.pos);
+        self.particles
+            .number_density
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, n)| *n = ops.number_density(i, pos, nb.of(i)));
+    }
+
+    /// Advances one step of Δt from [`Simulation::next_dt`].
+    pub fn step(&mut self) -> Result<StepRecord, StepError> {
+        let dt = self.next_dt();
+        let step = self.step + 1;
+        let mut timing = StageTimes::default();
+        let cfg = self.config;
+        let l0 = cfg.l0;
+        let n = self.particles.len();
+
+        // 1. Predict (SPEC §3 step 1): u* = u + Δt (ν ∇²u + g), r* = r + Δt u*.
+        let nu = cfg.viscosity.total();
+        let t = Instant::now();
+        if nu > 0.0 {
+            self.neighbours.update(&self.particles.pos);
+        }
+        timing.neighbours += t.elapsed();
+        let t = Instant::now();
+        {
+            let ops = &self.ops;
+            let nb = &self.neighbours;
+            let p = &mut self.particles;
+            let (pos, vel, kind) = (&p.pos, &p.vel, &p.kind);
+            self.scratch.clear();
+            self.scratch.resize(n, Vec2::zeros());
+            let gravity = Vec2::new(0.0, -cfg.gravity);
+            self.scratch.par_iter_mut().enumerate().for_each(|(i, a)| {
+                if kind[i] == Kind::Fluid {
+                    *a = gravity;
+                    if nu > 0.0 {
+                        // Walls and dummies carry u = 0: no slip.
+                        *a += ops.laplacian_vec(i, vel, pos, nb.of(i), |_| true) * nu;
+                    }
+                }
+            });
+            let acc = &self.scratch;
+            p.vel
+                .par_iter_mut()
+                .zip(p.pos.par_iter_mut())
+                .zip(p.kind.par_iter())
+                .enumerate()
+                .for_each(|(i, ((v, r), &k))| {
+                    if k == Kind::Fluid {
+                        *v += acc[i] * dt;
+                        *r += *v * dt;
+                    }
+                });
+        }
+        timing.predict += t.elapsed();
+        self.check_finite(step)?;
+
+        // 2. Collision at r* (Koshizuka et al. 1998).
+        if let Some((distance, restitution)) = cfg.collision.parameters() {
+            let t = Instant::now();
+            self.neighbours.update(&self.particles.pos);
+            timing.neighbours += t.elapsed();
+            let t = Instant::now();
+            self.collide(distance * l0, restitution, dt);
+            timing.predict += t.elapsed();
+        }
+
+        // 3. Number density n* and free surface (SPEC §3 step 2).
+        let t = Instant::now();
+        self.neighbours.update(&self.particles.pos);
+        timing.neighbours += t.elapsed();
+        let t = Instant::now();
+        self.update_number_density();
+        let threshold = cfg.surface_beta * self.ops.lattice.n0;
+        {
+            let p = &mut self.particles;
+            let nd = &p.number_density;
+            p.surface
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, s)| *s = nd[i] < threshold);
+        }
+
+        // 4. PPE (SPEC §3 step 3).
+        {
+            let p = &self.particles;
+            self.ppe.assemble(&PpeInput {
+                pos: &p.pos,
+                vel: &p.vel,
+                kind: &p.kind,
+                surface: &p.surface,
+                number_density: &p.number_density,
+                neighbours: &self.neighbours,
+                ops: &self.ops,
+                density: cfg.density,
+                dt,
+                source: cfg.ppe.source,
+                relaxation: cfg.ppe.relaxation,
+                compressibility: cfg.ppe.compressibility,
+            });
+        }
+        timing.ppe_assembly += t.elapsed();
+        let t = Instant::now();
+        let info = self
+            .ppe
+            .solve(&cfg.ppe.solver, &mut self.particles.pressure)
+            .map_err(|source| StepError::Ppe { step, source })?;
+        if cfg.ppe.clamp_negative {
+            self.particles
+                .pressure
+                .par_iter_mut()
+                .for_each(|p| *p = p.max(0.0));
+        }
+        timing.ppe_solve += t.elapsed();
+
+        // 5. Correct (SPEC §3 step 4): u' = −(Δt/ρ) ∇p, r += Δt u'.
+        let t = Instant::now();
+        {
+            let ops = &self.ops;
+            let nb = &self.neighbours;
+            let p = &mut self.particles;
+            let (pos, pressure, kind) = (&p.pos, &p.pressure, &p.kind);
+            let form = cfg.gradient;
+            let scale = -dt / cfg.density;
+            let has_p = |j: usize| kind[j].has_pressure();
+            if form == GradientForm::Khayyer2008 {
+                self.minimum.resize(n, 0.0);
+                self.minimum.par_iter_mut().enumerate().for_each(|(i, m)| {
+                    *m = ops.local_minimum(i, pressure, pos, nb.of(i), has_p);
+                });
+            }
+            let minimum = &self.minimum;
+            self.scratch.par_iter_mut().enumerate().for_each(|(i, du)| {
+                *du = if kind[i] == Kind::Fluid {
+                    ops.gradient(i, pressure, minimum, pos, nb.of(i), form, has_p) * scale
+                } else {
+                    Vec2::zeros()
+                };
+            });
+            let du = &self.scratch;
+            p.vel
+                .par_iter_mut()
+                .zip(p.pos.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (v, r))| {
+                    *v += du[i];
+                    *r += du[i] * dt;
+                });
+        }
+        self.step = step;
+        self.time += dt;
+        self.check_finite(step)?;
+        self.check_bounds(step)?;
+
+        let max_speed = self.max_fluid_speed();
+        let courant = dt * max_speed / l0;
+        if let TimeStep::Fixed { max_courant, .. } = cfg.time_step {
+            if courant > max_courant {
+                return Err(StepError::CourantExceeded {
+                    step,
+                    courant,
+                    limit: max_courant,
+                    dt,
+                });
+            }
+        }
+        let (kinetic_energy, potential_energy) = self.energy();
+        let p = &self.particles;
+        let fluid = p.count(Kind::Fluid);
+        let surface = p
+            .kind
+            .iter()
+            .zip(&p.surface)
+            .filter(|(&k, &s)| k == Kind::Fluid && s)
+            .count();
+        timing.correct += t.elapsed();
+        Ok(StepRecord {
+            step,
+            time: self.time,
+            dt,
+            courant,
+            max_speed,
+            ppe_unknowns: info.unknowns,
+            ppe_iterations: info.iterations,
+            ppe_residual: info.residual,
+            ppe_pinned_groups: info.pinned_groups,
+            fluid,
+            surface,
+            kinetic_energy,
+            potential_energy,
+            timing,
+        })
+    }
+
+    /// Momentum exchange of approaching close pairs; walls are fixed
+    /// (infinite mass). Each particle's new velocity is computed from the
+    /// old ones, so the result does not depend on the order.
+    fn collide(&mut self, distance: f64, restitution: f64, dt: f64) {
+        let nb = &self.neighbours;
+        let p = &mut self.particles;
+        let (pos, vel, kind) = (&p.pos, &p.vel, &p.kind);
+        let d2 = distance * distance;
+        self.scratch
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, out)| {
+                *out = vel[i];
+                if kind[i] != Kind::Fluid {
+                    return;
+                }
+                for &j in nb.of(i) {
+                    let j = j as usize;
+                    let rij = pos[j] - pos[i];
+                    let r2 = rij.norm_squared();
+                    if r2 >= d2 || r2 == 0.0 {
+                        continue;
+                    }
+                    let e = rij / r2.sqrt();
+                    let approach = (vel[i] - vel[j]).dot(&e);
+                    if approach > 0.0 {
+                        // Equal masses share the impulse; a fixed wall takes it all.
+                        let share = if kind[j] == Kind::Fluid { 0.5 } else { 1.0 };
+                        *out -= e * ((1.0 + restitution) * share * approach);
+                    }
+                }
+            });
+        let new = &self.scratch;
+        p.pos
+            .par_iter_mut()
+            .zip(p.vel.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (r, v))| {
+                *r += (new[i] - *v) * dt;
+                *v = new[i];
+            });
+    }
+
+    fn check_finite(&self, step: usize) -> Result<(), StepError> {
+        let p = &self.particles;
+        let bad = (0..p.len()).into_par_iter().find_first(|&i| {
+            !(p.pos[i].x.is_finite()
+                && p.pos[i].y.is_finite()
+                && p.vel[i].x.is_finite()
+                && p.vel[i].y.is_finite()
+                && p.pressure[i].is_finite())
+        });
+        match bad {
+            None => Ok(()),
+            Some(i) => {
+                let (quantity, value) = if !p.pos[i].iter().all(|v| v.is_finite()) {
+                    (
+                        "position",
+                        p.pos[i]
+                            .iter()
+                            .copied()
+                            .find(|v| !v.is_finite())
+                            .unwrap_or(f64::NAN),
+                    )
+                } else if !p.vel[i].iter().all(|v| v.is_finite()) {
+                    (
+                        "velocity",
+                        p.vel[i]
+                            .iter()
+                            .copied()
+                            .find(|v| !v.is_finite())
+                            .unwrap_or(f64::NAN),
+                    )
+                } else {
+                    ("pressure", p.pressure[i])
+                };
+                Err(StepError::NonFinite {
+                    step,
+                    particle: i,
+                    quantity,
+                    value,
+                })
+            }
+        }
+    }
+
+    fn check_bounds(&self, step: usize) -> Result<(), StepError> {
+        let Some(b) = self.config.bounds else {
+            return Ok(());
+        };
+        let p = &self.particles;
+        match (0..p.len())
+            .into_par_iter()
+            .find_first(|&i| p.kind[i] == Kind::Fluid && !b.contains(&p.pos[i]))
+        {
+            None => Ok(()),
+            Some(i) => Err(StepError::LeftDomain {
+                step,
+                particle: i,
+                x: p.pos[i].x,
+                y: p.pos[i].y,
+            }),
+        }
+    }
+}

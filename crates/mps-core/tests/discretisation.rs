@@ -1,0 +1,303 @@
+//! Kernels, neighbour search and operators on fields with exact derivatives.
+
+use mps_core::{GradientForm, Kernel, LatticeConstants, NeighbourList, Operators, Radii, Vec2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const KERNELS: [Kernel; 2] = [Kernel::QuarticSpline, Kernel::Koshizuka1996];
+const RADII: [Radii; 3] = [
+    Radii {
+        number_density: 2.1,
+        laplacian: 4.0,
+    },
+    Radii {
+        number_density: 2.1,
+        laplacian: 3.1,
+    },
+    Radii {
+        number_density: 3.1,
+        laplacian: 3.1,
+    },
+];
+
+/// A (2k+1)² square lattice of spacing l0 centred on the origin; index of the centre.
+fn lattice(k: i64, l0: f64) -> (Vec<Vec2>, usize) {
+    let mut pos = Vec::new();
+    let mut centre = 0;
+    for iy in -k..=k {
+        for ix in -k..=k {
+            if ix == 0 && iy == 0 {
+                centre = pos.len();
+            }
+            pos.push(Vec2::new(ix as f64 * l0, iy as f64 * l0));
+        }
+    }
+    (pos, centre)
+}
+
+#[test]
+fn kernel_contract() {
+    for kernel in KERNELS {
+        for re in [0.021, 0.031, 0.04] {
+            assert_eq!(kernel.weight(re, re), 0.0, "{kernel:?}: w(r_e) = 0");
+            assert_eq!(
+                kernel.weight(1.5 * re, re),
+                0.0,
+                "{kernel:?}: w beyond r_e = 0"
+            );
+            for f in [1e-3, 0.1, 0.3, 0.5, 0.7, 0.9, 0.999] {
+                let w = kernel.weight(f * re, re);
+                assert!(
+                    w > 0.0 && w.is_finite(),
+                    "{kernel:?}: w({f} r_e) = {w} must be > 0"
+                );
+            }
+            // Monotone decreasing inside the support.
+            let ws: Vec<f64> = (1..100)
+                .map(|k| kernel.weight(k as f64 * re / 100.0, re))
+                .collect();
+            assert!(
+                ws.windows(2).all(|w| w[0] > w[1]),
+                "{kernel:?} not decreasing"
+            );
+        }
+        assert_eq!(Kernel::QuarticSpline.weight(0.0, 1.0), 1.0);
+    }
+}
+
+#[test]
+fn lattice_constants_equal_direct_sums() {
+    let l0 = 0.01;
+    let (pos, c) = lattice(6, l0);
+    for kernel in KERNELS {
+        for radii in RADII {
+            let lat = LatticeConstants::new(kernel, l0, radii);
+            let (mut n, mut n_lap, mut r2w) = (0.0, 0.0, 0.0);
+            for (j, p) in pos.iter().enumerate() {
+                if j == c {
+                    continue;
+                }
+                let r = p.norm();
+                n += kernel.weight(r, lat.re_n);
+                let w = kernel.weight(r, lat.re_lap);
+                n_lap += w;
+                r2w += r * r * w;
+            }
+            assert!((lat.n0 - n).abs() < 1e-12 * n, "{kernel:?} {radii:?}: n0");
+            assert!((lat.n0_lap - n_lap).abs() < 1e-12 * n_lap);
+            assert!((lat.lambda - r2w / n_lap).abs() < 1e-12 * lat.lambda);
+            assert!(lat.lambda > 0.0 && lat.lambda < lat.re_lap * lat.re_lap);
+        }
+    }
+}
+
+/// Brute-force neighbour sets.
+fn naive(pos: &[Vec2], radius: f64) -> Vec<Vec<u32>> {
+    (0..pos.len())
+        .map(|i| {
+            (0..pos.len())
+                .filter(|&j| j != i && (pos[j] - pos[i]).norm() < radius)
+                .map(|j| j as u32)
+                .collect()
+        })
+        .collect()
+}
+
+fn check_against_oracle(pos: &[Vec2], radius: f64) {
+    let mut nb = NeighbourList::new(radius, 0.0);
+    nb.build(pos);
+    let oracle = naive(pos, radius);
+    for (i, want) in oracle.iter().enumerate() {
+        assert_eq!(nb.of(i), &want[..], "particle {i}");
+    }
+    // With a skin, every true neighbour is still listed.
+    let mut skinned = NeighbourList::new(radius, 0.3 * radius);
+    skinned.build(pos);
+    for (i, want) in oracle.iter().enumerate() {
+        assert!(want.iter().all(|j| skinned.of(i).contains(j)));
+    }
+}
+
+#[test]
+fn neighbours_equal_naive_oracle_on_lattice_and_random_cloud() {
+    let (pos, _) = lattice(12, 0.02);
+    check_against_oracle(&pos, 0.031 * 2.0);
+    check_against_oracle(&pos, 0.042);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let cloud: Vec<Vec2> = (0..1500)
+        .map(|_| Vec2::new(rng.random_range(-1.0..2.0), rng.random_range(0.0..0.5)))
+        .collect();
+    check_against_oracle(&cloud, 0.07);
+    // Degenerate: all particles on one line, and a single particle.
+    let line: Vec<Vec2> = (0..50).map(|i| Vec2::new(i as f64 * 0.01, 0.0)).collect();
+    check_against_oracle(&line, 0.025);
+    check_against_oracle(&[Vec2::new(0.3, 0.1)], 0.025);
+}
+
+#[test]
+fn neighbour_list_is_identical_at_any_thread_count() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let cloud: Vec<Vec2> = (0..5000)
+        .map(|_| Vec2::new(rng.random_range(0.0..3.0), rng.random_range(0.0..1.0)))
+        .collect();
+    let build = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut nb = NeighbourList::new(0.05, 0.01);
+            nb.build(&cloud);
+            (nb.offsets.clone(), nb.indices.clone())
+        })
+    };
+    assert_eq!(build(1), build(2));
+}
+
+#[test]
+fn staleness_follows_the_skin() {
+    let (mut pos, _) = lattice(5, 0.01);
+    let mut nb = NeighbourList::new(0.021, 0.004);
+    nb.build(&pos);
+    pos[3].x += 0.0019;
+    assert!(!nb.is_stale(&pos));
+    pos[3].x += 0.0002;
+    assert!(nb.is_stale(&pos));
+    assert!(nb.update(&pos));
+    assert!(!nb.is_stale(&pos));
+}
+
+fn ops_for(kernel: Kernel, l0: f64, radii: Radii) -> Operators {
+    Operators::new(kernel, LatticeConstants::new(kernel, l0, radii))
+}
+
+#[test]
+fn operators_are_exact_on_a_full_lattice() {
+    let l0 = 0.02;
+    let (pos, _) = lattice(12, l0);
+    for kernel in KERNELS {
+        for radii in RADII {
+            let ops = ops_for(kernel, l0, radii);
+            let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
+            nb.build(&pos);
+            let (a, b, c) = (1.5, -2.0, 0.75);
+            let linear: Vec<f64> = pos.iter().map(|p| a + b * p.x + c * p.y).collect();
+            let r2: Vec<f64> = pos.iter().map(|p| p.norm_squared()).collect();
+            let xy: Vec<f64> = pos.iter().map(|p| p.x * p.y).collect();
+            let interior =
+                |p: &Vec2| p.x.abs().max(p.y.abs()) < 12.0 * l0 - ops.lattice.re_max() - 1e-9;
+            let mut checked = 0;
+            for i in (0..pos.len()).filter(|&i| interior(&pos[i])) {
+                checked += 1;
+                let n = ops.number_density(i, &pos, nb.of(i));
+                assert!((n - ops.lattice.n0).abs() < 1e-12 * n);
+                let g = ops.gradient(i, &linear, &[], &pos, nb.of(i), GradientForm::Plain, |_| {
+                    true
+                });
+                assert!(
+                    (g.x - b).abs() < 1e-9 && (g.y - c).abs() < 1e-9,
+                    "{kernel:?} {radii:?}: ∇ = {g:?}"
+                );
+                let l = ops.laplacian(i, &r2, &pos, nb.of(i), |_| true);
+                assert!(
+                    (l - 4.0).abs() < 1e-9,
+                    "{kernel:?} {radii:?}: ∇²(x²+y²) = {l}"
+                );
+                let l = ops.laplacian(i, &xy, &pos, nb.of(i), |_| true);
+                assert!(l.abs() < 1e-9, "∇²(xy) = {l}");
+            }
+            assert!(checked > 50);
+        }
+    }
+}
+
+// Measured maxima (seed 42, ±0.1 l0, r_e = 3.1 l0): quartic ∇ 0.087, ∇² 0.57;
+// classic ∇ 0.098, ∇² 0.55. The Laplacian is not consistent on a disordered
+// cloud (its error does not vanish with l0), which is why it is the large one.
+// Bounds are those figures plus about 15 %, so a change of the operators shows.
+const BOUND_Q: (f64, f64) = (0.10, 0.66);
+const BOUND_K: (f64, f64) = (0.115, 0.64);
+
+#[test]
+fn operators_on_a_perturbed_lattice_have_a_measured_bounded_error() {
+    // Seeded ±10 % l0 perturbation; the errors are inconsistency of the
+    // MPS operators off the lattice (they are not consistent there).
+    let l0 = 0.02;
+    let (mut pos, _) = lattice(14, l0);
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    for p in pos.iter_mut() {
+        *p += Vec2::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1)) * l0;
+    }
+    for kernel in KERNELS {
+        let ops = ops_for(
+            kernel,
+            l0,
+            Radii {
+                number_density: 3.1,
+                laplacian: 3.1,
+            },
+        );
+        let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
+        nb.build(&pos);
+        let linear: Vec<f64> = pos.iter().map(|p| 2.0 * p.x - p.y).collect();
+        let r2: Vec<f64> = pos.iter().map(|p| p.norm_squared()).collect();
+        let (mut eg, mut el, mut k) = (0.0f64, 0.0f64, 0);
+        for i in 0..pos.len() {
+            if pos[i].x.abs().max(pos[i].y.abs()) > 9.0 * l0 {
+                continue;
+            }
+            k += 1;
+            let g = ops.gradient(i, &linear, &[], &pos, nb.of(i), GradientForm::Plain, |_| {
+                true
+            });
+            eg = eg.max((g - Vec2::new(2.0, -1.0)).norm() / 5f64.sqrt());
+            el = el.max((ops.laplacian(i, &r2, &pos, nb.of(i), |_| true) - 4.0).abs() / 4.0);
+        }
+        println!("{kernel:?}: perturbed lattice (±0.1 l0), {k} particles: max relative error ∇ {eg:.3}, ∇² {el:.3}");
+        let (bg, bl) = match kernel {
+            Kernel::QuarticSpline => (BOUND_Q.0, BOUND_Q.1),
+            Kernel::Koshizuka1996 => (BOUND_K.0, BOUND_K.1),
+        };
+        assert!(eg < bg && el < bl, "{kernel:?}: ∇ {eg}, ∇² {el}");
+        assert!(eg > 1e-4, "the perturbation must show an error");
+    }
+}
+
+#[test]
+fn minimum_value_gradient_is_repulsive_only() {
+    let l0 = 0.02;
+    let (pos, c) = lattice(6, l0);
+    let ops = ops_for(Kernel::QuarticSpline, l0, Radii::default());
+    let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
+    nb.build(&pos);
+    // A uniform field has zero gradient in both forms; a field lower at one
+    // neighbour gives a gradient whose every term points away from it.
+    let mut f = vec![10.0; pos.len()];
+    let g = ops.gradient(
+        c,
+        &f,
+        &[],
+        &pos,
+        nb.of(c),
+        GradientForm::MinimumValue,
+        |_| true,
+    );
+    assert!(g.norm() < 1e-12);
+    let right = pos
+        .iter()
+        .position(|p| (p - Vec2::new(l0, 0.0)).norm() < 1e-12)
+        .unwrap();
+    f[right] = 5.0;
+    let g = ops.gradient(
+        c,
+        &f,
+        &[],
+        &pos,
+        nb.of(c),
+        GradientForm::MinimumValue,
+        |_| true,
+    );
+    // φ̂ = 5: all other neighbours push with (10 − 5) > 0, symmetric except the
+    // missing right term, so the gradient points left (−x).
+    assert!(g.x < 0.0 && g.y.abs() < 1e-9, "{g:?}");
+}

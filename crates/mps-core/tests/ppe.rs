@@ -1,0 +1,213 @@
+//! The PPE two ways: a manufactured solution, and the assembled matrix
+//! against the Laplacian applied directly. Plus the droplet case.
+
+use mps_core::geometry::{dummy_layers_for, still_water_tank};
+use mps_core::ppe::{PpeInput, SourceTerm};
+use mps_core::{
+    Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators, Particles, PpeSystem,
+    Radii, Vec2,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+struct Setup {
+    p: Particles,
+    ops: Operators,
+    nb: NeighbourList,
+}
+
+/// A still-water tank with its particles perturbed by ±`jitter` l0 (fluid
+/// only) and the surface flags set by β = 0.97.
+fn tank(l0: f64, jitter: f64, kernel: Kernel) -> Setup {
+    let radii = Radii {
+        number_density: 2.1,
+        laplacian: 3.1,
+    };
+    let mut p = still_water_tank(0.5, 0.3, 0.4, l0, dummy_layers_for(3.1));
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for i in 0..p.len() {
+        if p.kind[i] == Kind::Fluid && jitter > 0.0 {
+            p.pos[i] += Vec2::new(
+                rng.random_range(-jitter..jitter),
+                rng.random_range(-jitter..jitter),
+            ) * l0;
+        }
+    }
+    let ops = Operators::new(kernel, LatticeConstants::new(kernel, l0, radii));
+    let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
+    nb.build(&p.pos);
+    for i in 0..p.len() {
+        p.number_density[i] = ops.number_density(i, &p.pos, nb.of(i));
+        p.surface[i] = p.number_density[i] < 0.97 * ops.lattice.n0;
+    }
+    Setup { p, ops, nb }
+}
+
+fn assemble(s: &Setup, dt: f64) -> PpeSystem {
+    let mut sys = PpeSystem::new();
+    sys.assemble(&PpeInput {
+        pos: &s.p.pos,
+        vel: &s.p.vel,
+        kind: &s.p.kind,
+        surface: &s.p.surface,
+        number_density: &s.p.number_density,
+        neighbours: &s.nb,
+        ops: &s.ops,
+        density: 1000.0,
+        dt,
+        source: SourceTerm::NumberDensity,
+        relaxation: 1.0,
+        compressibility: 0.0,
+    });
+    sys
+}
+
+const SOLVERS: [LinearSolver; 2] = [
+    LinearSolver::ConjugateGradient {
+        tolerance: 1e-12,
+        max_iterations: 5000,
+        preconditioner: mps_core::ppe::Preconditioner::Jacobi,
+    },
+    LinearSolver::Cholesky,
+];
+
+#[test]
+fn matrix_is_symmetric_and_equals_the_laplacian() {
+    let s = tank(0.02, 0.1, Kernel::Koshizuka1996);
+    let sys = assemble(&s, 1e-3);
+    let a = &sys.matrix;
+    let m = sys.unknowns();
+    assert!(m > 100);
+    // Symmetry entry by entry.
+    for u in 0..m {
+        for &(c, v) in &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]] {
+            let back = a.entries[a.row_ptr[c as usize]..a.row_ptr[c as usize + 1]]
+                .iter()
+                .find(|e| e.0 as usize == u)
+                .expect("symmetric pattern");
+            assert_eq!(back.1, v);
+        }
+    }
+    // A p = −<∇²p> / f for any p that is zero on the surface.
+    let mut p = vec![0.0; s.p.len()];
+    for (u, &i) in sys.particle_of.iter().enumerate() {
+        p[i as usize] = (u as f64 * 0.37).sin() * 100.0 + s.p.pos[i as usize].y * 50.0;
+    }
+    let x: Vec<f64> = sys.particle_of.iter().map(|&i| p[i as usize]).collect();
+    let mut ax = vec![0.0; m];
+    a.mul_vec(&x, &mut ax);
+    let f = s.ops.laplacian_factor();
+    for (u, &i) in sys.particle_of.iter().enumerate() {
+        let i = i as usize;
+        let lap = s
+            .ops
+            .laplacian(i, &p, &s.p.pos, s.nb.of(i), |j| s.p.kind[j].has_pressure());
+        assert!(
+            (ax[u] + lap / f).abs() <= 1e-9 * ax[u].abs().max(1.0),
+            "row {u}"
+        );
+    }
+}
+
+#[test]
+fn manufactured_solution_is_recovered_by_every_solver() {
+    let s = tank(0.02, 0.1, Kernel::QuarticSpline);
+    let mut sys = assemble(&s, 1e-3);
+    let m = sys.unknowns();
+    // p_true: hydrostatic plus a smooth wiggle; b = A p_true.
+    let p_true: Vec<f64> = sys
+        .particle_of
+        .iter()
+        .map(|&i| {
+            let r = s.p.pos[i as usize];
+            9810.0 * (0.3 - r.y) + 200.0 * (7.0 * r.x).sin()
+        })
+        .collect();
+    let mut b = vec![0.0; m];
+    sys.matrix.mul_vec(&p_true, &mut b);
+    sys.rhs.copy_from_slice(&b);
+    for solver in SOLVERS {
+        let mut pressure = vec![0.0; s.p.len()];
+        let info = sys.solve(&solver, &mut pressure).expect("solves");
+        let err = sys
+            .particle_of
+            .iter()
+            .zip(&p_true)
+            .map(|(&i, t)| (pressure[i as usize] - t).abs())
+            .fold(0.0, f64::max);
+        println!(
+            "{solver:?}: {} unknowns, {} iterations, residual {:.1e}, max error {err:.2e} Pa",
+            m, info.iterations, info.residual
+        );
+        assert!(err < 1e-6 * 9810.0 * 0.3, "{solver:?}: error {err} Pa");
+        assert!(info.residual < 1e-11);
+        // Surface particles stay at zero.
+        for i in 0..s.p.len() {
+            if sys.unknown_of[i] == u32::MAX {
+                assert_eq!(pressure[i], 0.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn non_convergence_is_a_typed_error() {
+    let s = tank(0.02, 0.0, Kernel::Koshizuka1996);
+    let mut sys = assemble(&s, 1e-3);
+    for r in sys.rhs.iter_mut() {
+        *r = 1.0;
+    }
+    let mut pressure = vec![0.0; s.p.len()];
+    let solver = LinearSolver::ConjugateGradient {
+        tolerance: 1e-12,
+        max_iterations: 3,
+        preconditioner: mps_core::ppe::Preconditioner::Jacobi,
+    };
+    match sys.solve(&solver, &mut pressure) {
+        Err(mps_core::PpeError::NotConverged {
+            iterations: 3,
+            residual,
+            ..
+        }) => assert!(residual > 1e-12),
+        other => panic!("expected NotConverged, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_droplet_without_surface_is_pinned_not_singular() {
+    // A free block of fluid far from the tank, with β = 0 so that no particle
+    // counts as surface: its group has no Dirichlet row.
+    let l0 = 0.02;
+    let mut s = tank(l0, 0.0, Kernel::Koshizuka1996);
+    let first = s.p.len();
+    for i in 0..6 {
+        for k in 0..6 {
+            s.p.push(
+                Vec2::new(2.0 + i as f64 * l0, 2.0 + k as f64 * l0),
+                Vec2::zeros(),
+                Kind::Fluid,
+            );
+        }
+    }
+    s.nb.build(&s.p.pos);
+    for i in 0..s.p.len() {
+        s.p.number_density[i] = s.ops.number_density(i, &s.p.pos, s.nb.of(i));
+        s.p.surface[i] = i < first && s.p.surface[i];
+    }
+    let mut sys = assemble(&s, 1e-3);
+    for solver in SOLVERS {
+        let mut pressure = vec![0.0; s.p.len()];
+        let info = sys
+            .solve(&solver, &mut pressure)
+            .expect("a droplet must not break the solve");
+        assert_eq!(info.pinned_groups, 1, "{solver:?}");
+        assert!(pressure.iter().all(|p| p.is_finite()));
+        // The pinned particle is the droplet's first; its pressure is zero.
+        assert_eq!(
+            pressure[first],
+            0.0,
+            "{solver:?}: {:?}",
+            &pressure[first..first + 8]
+        );
+    }
+}
