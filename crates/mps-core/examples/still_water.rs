@@ -40,8 +40,29 @@ fn main() {
     if args.get(9).map(|s| s == "cmps").unwrap_or(false) {
         cfg.gradient = mps_core::GradientForm::Khayyer2008;
     }
+    if let Some(r) = args.get(10) {
+        if let mps_core::TimeStep::Adaptive { max_dt, .. } = &mut cfg.time_step {
+            *max_dt *= r.parse::<f64>().unwrap();
+        }
+    }
+    if let Some(r) = args.get(11) {
+        cfg.surface_beta = r.parse().unwrap();
+    }
+    if std::env::var("EXCL").is_ok() {
+        cfg.dummy_pressure = mps_core::DummyPressure::Excluded;
+    }
+    if std::env::var("NOCOL").is_ok() {
+        cfg.collision = mps_core::Collision::None;
+    }
+    if std::env::var("NOCLAMP").is_ok() {
+        cfg.ppe.clamp_negative = false;
+    }
     let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
-    let p = still_water_tank(width, depth, depth * 1.4, l0, layers);
+    let wh: f64 = std::env::var("WH")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1.4);
+    let p = still_water_tank(width, depth, depth * wh, l0, layers);
     let bottom: Vec<usize> = (0..p.len())
         .filter(|&i| {
             p.kind[i] == Kind::Wall
@@ -68,7 +89,7 @@ fn main() {
             }
         };
         if sim.time() >= next {
-            next += 0.1;
+            next += 0.25;
             let pb: f64 = bottom
                 .iter()
                 .map(|&i| sim.particles.pressure[i])
@@ -91,6 +112,26 @@ fn main() {
                 sim.particles.number_density[imax] / sim.operators().lattice.n0,
                 sim.particles.surface[imax]
             );
+            if std::env::var("TOP").is_ok() {
+                let mut v: Vec<(usize, f64)> = sim
+                    .particles
+                    .fluid_indices()
+                    .map(|i| (i, sim.particles.vel[i].norm()))
+                    .collect();
+                v.sort_by(|a, b| b.1.partial_cmp(&a.1).unwrap());
+                for &(i, s) in v.iter().take(8) {
+                    let p = &sim.particles;
+                    println!(
+                        "   v {:.3} at ({:.3},{:.3}) n/n0 {:.3} surf {} p {:.0}",
+                        s,
+                        p.pos[i].x,
+                        p.pos[i].y,
+                        p.number_density[i] / sim.operators().lattice.n0,
+                        p.surface[i],
+                        p.pressure[i]
+                    );
+                }
+            }
             println!(
                 "t {:.3} dt {:.2e} Cr {:.3} vmax {:.3e} it {} surf {} Ek {:.3e} p_b/ρgh {:.4} ymax {:.4}",
                 rec.time, rec.dt, rec.courant, rec.max_speed, rec.ppe_iterations, rec.surface, rec.kinetic_energy, pb / rho_g_h, ymax

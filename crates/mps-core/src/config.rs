@@ -132,6 +132,21 @@ fn default_max_courant() -> f64 {
     0.5
 }
 
+/// How dummy particles take part in the pressure gradient.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DummyPressure {
+    /// Dummies only fill the number density; the gradient skips them
+    /// (Koshizuka & Oka 1996). Near walls the gradient then sees a one-sided
+    /// neighbourhood.
+    Excluded,
+    /// Each dummy takes the pressure of its nearest wall particle plus the
+    /// hydrostatic difference ρ g (y_wall − y_dummy), and the gradient uses
+    /// it, so wall-adjacent fluid sees a full neighbourhood.
+    #[default]
+    Hydrostatic,
+}
+
 /// Options of the pressure solve.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -182,7 +197,7 @@ impl Bounds {
 }
 
 /// Everything the time step needs besides the particles.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SolverConfig {
     /// Initial particle spacing l0, m.
     pub l0: f64,
@@ -206,6 +221,8 @@ pub struct SolverConfig {
     pub ppe: PpeOptions,
     /// Pressure-gradient form (default: minimum-value, SPEC §2).
     pub gradient: GradientForm,
+    /// Dummy-particle pressure in the gradient.
+    pub dummy_pressure: DummyPressure,
     /// Fluid particles must stay inside; None disables the check.
     pub bounds: Option<Bounds>,
     /// Neighbour-list skin, in units of l0: lists are rebuilt once a particle
@@ -240,6 +257,7 @@ impl SolverConfig {
                 compressibility: 0.0,
             },
             gradient: GradientForm::MinimumValue,
+            dummy_pressure: DummyPressure::default(),
             bounds: None,
             skin: 0.2,
         }

@@ -20,7 +20,8 @@ pub struct Operators {
 }
 
 /// How the gradient subtracts the target value (SPEC §2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
 pub enum GradientForm {
     /// Σ (φ_j − φ_i) r_ij w / |r_ij|²: exact for linear fields on a lattice.
     Plain,

@@ -2,7 +2,7 @@
 //! predict (viscosity, gravity) → collide → number density and surface →
 //! PPE → correct → check.
 
-use crate::config::{ConfigError, SolverConfig, TimeStep};
+use crate::config::{ConfigError, DummyPressure, SolverConfig, TimeStep};
 use crate::kernel::LatticeConstants;
 use crate::neighbours::NeighbourList;
 use crate::operators::{GradientForm, Operators};
@@ -130,6 +130,8 @@ pub struct Simulation {
     ppe: PpeSystem,
     scratch: Vec<Vec2>,
     minimum: Vec<f64>,
+    /// (dummy, nearest wall particle) pairs, for [`DummyPressure::Hydrostatic`].
+    dummy_wall: Vec<(u32, u32)>,
 }
 
 impl Simulation {
@@ -149,8 +151,12 @@ impl Simulation {
             ppe: PpeSystem::new(),
             scratch: Vec::new(),
             minimum: Vec::new(),
+            dummy_wall: Vec::new(),
         };
         sim.neighbours.build(&sim.particles.pos);
+        if config.dummy_pressure == DummyPressure::Hydrostatic {
+            sim.dummy_wall = nearest_walls(&sim.particles, &sim.neighbours);
+        }
         sim.update_number_density();
         Ok(sim)
     }
@@ -348,6 +354,18 @@ impl Simulation {
                 .par_iter_mut()
                 .for_each(|p| *p = p.max(0.0));
         }
+        if cfg.dummy_pressure == DummyPressure::Hydrostatic {
+            let p = &mut self.particles;
+            let rho_g = cfg.density * cfg.gravity;
+            for &(d, w) in &self.dummy_wall {
+                let (d, w) = (d as usize, w as usize);
+                p.pressure[d] = if p.pressure[w] > 0.0 {
+                    p.pressure[w] + rho_g * (p.pos[w].y - p.pos[d].y)
+                } else {
+                    0.0
+                };
+            }
+        }
         timing.ppe_solve += t.elapsed();
 
         // 5. Correct (SPEC §3 step 4): u' = −(Δt/ρ) ∇p, r += Δt u'.
@@ -359,7 +377,8 @@ impl Simulation {
             let (pos, pressure, kind) = (&p.pos, &p.pressure, &p.kind);
             let form = cfg.gradient;
             let scale = -dt / cfg.density;
-            let has_p = |j: usize| kind[j].has_pressure();
+            let dummies = cfg.dummy_pressure == DummyPressure::Hydrostatic;
+            let has_p = |j: usize| dummies || kind[j].has_pressure();
             if form == GradientForm::Khayyer2008 {
                 self.minimum.resize(n, 0.0);
                 self.minimum.par_iter_mut().enumerate().for_each(|(i, m)| {
@@ -533,4 +552,20 @@ impl Simulation {
             }),
         }
     }
+}
+
+/// For every dummy particle, the nearest wall particle among its neighbours
+/// (ties: the lower index); dummies with none are left out.
+fn nearest_walls(p: &Particles, nb: &NeighbourList) -> Vec<(u32, u32)> {
+    (0..p.len())
+        .filter(|&d| p.kind[d] == Kind::Dummy)
+        .filter_map(|d| {
+            nb.of(d)
+                .iter()
+                .filter(|&&w| p.kind[w as usize] == Kind::Wall)
+                .map(|&w| ((p.pos[w as usize] - p.pos[d]).norm_squared(), w))
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+                .map(|(_, w)| (d as u32, w))
+        })
+        .collect()
 }
