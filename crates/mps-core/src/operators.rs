@@ -27,6 +27,7 @@ pub enum GradientForm {
     Plain,
     /// Σ (φ_j − φ̂_i) r_ij w / |r_ij|², φ̂_i = min(φ_i, min_j φ_j): only
     /// repulsive forces, the stabilising form of Koshizuka & Oka (1996).
+    #[default]
     MinimumValue,
     /// Σ ((φ_i + φ_j) − (φ̂_i + φ̂_j)) r_ij w / |r_ij|²: antisymmetric pair
     /// terms, so the pressure force conserves linear momentum (CMPS).
