@@ -493,7 +493,7 @@ impl PpeSystem {
             }
             a.mul_vec(p, q);
             let pq = dot(p, q, partial);
-            if !(pq > 0.0) || !rz.is_finite() {
+            if pq.is_nan() || pq <= 0.0 || !rz.is_finite() {
                 return Err(PpeError::Breakdown(format!(
                     "conjugate gradient: p·Ap = {pq:e} at iteration {it} (matrix not positive definite or non-finite input)"
                 )));
