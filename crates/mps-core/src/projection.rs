@@ -250,6 +250,13 @@ impl Simulation {
 
     /// Advances one step of Δt from [`Simulation::next_dt`].
     pub fn step(&mut self) -> Result<StepRecord, StepError> {
+        // Run the whole step on a pool worker: the many short parallel loops
+        // (PCG vector updates) then split work locally instead of each one
+        // waking the pool from outside.
+        rayon::scope(|_| self.step_on_worker())
+    }
+
+    fn step_on_worker(&mut self) -> Result<StepRecord, StepError> {
         let dt = self.next_dt();
         let step = self.step + 1;
         let mut timing = StageTimes::default();

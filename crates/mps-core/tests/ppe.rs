@@ -142,9 +142,9 @@ fn manufactured_solution_is_recovered_by_every_solver() {
         assert!(err < 1e-6 * 9810.0 * 0.3, "{solver:?}: error {err} Pa");
         assert!(info.residual < 1e-11);
         // Surface particles stay at zero.
-        for i in 0..s.p.len() {
-            if sys.unknown_of[i] == u32::MAX {
-                assert_eq!(pressure[i], 0.0);
+        for (p, &u) in pressure.iter().zip(&sys.unknown_of) {
+            if u == u32::MAX {
+                assert_eq!(*p, 0.0);
             }
         }
     }

@@ -1,0 +1,221 @@
+//! Profile of the full time step on still-water tanks of ~2 k, 10 k, 50 k
+//! (and optionally 200 k) particles, on 1 and 2 threads: µs per
+//! particle-step, the share of each stage of `StepRecord::timing`, PPE
+//! iterations per solve, and the fitted exponents of time per step ∝ N^α and
+//! iterations ∝ N^α. Used for `reports/performance.md`.
+//!
+//! ```text
+//! cargo run --release -p mps-core --example profile_step -- \
+//!     [--sizes 2k,10k,50k] [--threads 1,2] [--steps 200] [--settle 20]
+//! ```
+//!
+//! Every tank is 2:1 (width = 2 × depth), walls 1.2 × depth high, with the
+//! dummy layers `dummy_layers_for(r_e)` and `SolverConfig::water` defaults
+//! (quartic spline, r_e = 3.1 l0, Jacobi-PCG at 1e-8, warm start). The first
+//! `--settle` steps from the initial lattice are run but not measured.
+
+use mps_core::geometry::{dummy_layers_for, still_water_tank};
+use mps_core::{Kind, Simulation, SolverConfig, StageTimes};
+use std::time::{Duration, Instant};
+
+/// Tank depth in spacings for each named size (total particles, walls and
+/// dummies included: 2061, 10 118, 50 016, 199 895).
+const SIZES: [(&str, usize); 4] = [("2k", 28), ("10k", 67), ("50k", 154), ("200k", 312)];
+
+/// A settled-from-rest still-water simulation with `per_depth` spacings of depth.
+fn tank(per_depth: usize) -> Simulation {
+    let depth = 0.5;
+    let l0 = depth / per_depth as f64;
+    let cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
+    let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
+    let p = still_water_tank(2.0 * depth, depth, 1.2 * depth, l0, layers);
+    Simulation::new(p, cfg).expect("valid config")
+}
+
+struct Row {
+    size: &'static str,
+    threads: usize,
+    particles: usize,
+    fluid: usize,
+    unknowns: usize,
+    steps: usize,
+    wall: Duration,
+    stages: StageTimes,
+    iterations: usize,
+    max_iterations: usize,
+}
+
+impl Row {
+    fn us_per_particle_step(&self) -> f64 {
+        self.wall.as_secs_f64() * 1e6 / (self.steps * self.particles) as f64
+    }
+    fn ms_per_step(&self) -> f64 {
+        self.wall.as_secs_f64() * 1e3 / self.steps as f64
+    }
+    fn mean_iterations(&self) -> f64 {
+        self.iterations as f64 / self.steps as f64
+    }
+    fn share(&self, d: Duration) -> f64 {
+        100.0 * d.as_secs_f64() / self.wall.as_secs_f64()
+    }
+}
+
+fn run(size: &'static str, per_depth: usize, threads: usize, settle: usize, steps: usize) -> Row {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let mut sim = tank(per_depth);
+        for _ in 0..settle {
+            sim.step().expect("settling step");
+        }
+        let mut row = Row {
+            size,
+            threads,
+            particles: sim.particles.len(),
+            fluid: sim.particles.count(Kind::Fluid),
+            unknowns: 0,
+            steps,
+            wall: Duration::ZERO,
+            stages: StageTimes::default(),
+            iterations: 0,
+            max_iterations: 0,
+        };
+        for _ in 0..steps {
+            let t = Instant::now();
+            let rec = sim.step().expect("step");
+            row.wall += t.elapsed();
+            let s = &mut row.stages;
+            s.neighbours += rec.timing.neighbours;
+            s.predict += rec.timing.predict;
+            s.ppe_assembly += rec.timing.ppe_assembly;
+            s.ppe_solve += rec.timing.ppe_solve;
+            s.correct += rec.timing.correct;
+            row.iterations += rec.ppe_iterations;
+            row.max_iterations = row.max_iterations.max(rec.ppe_iterations);
+            row.unknowns = rec.ppe_unknowns;
+        }
+        row
+    })
+}
+
+/// Least-squares slope of ln y against ln x.
+fn slope(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let (lx, ly): (Vec<f64>, Vec<f64>) = points.iter().map(|&(x, y)| (x.ln(), y.ln())).unzip();
+    let mx = lx.iter().sum::<f64>() / n;
+    let my = ly.iter().sum::<f64>() / n;
+    let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
+    sxy / sxx
+}
+
+fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
+    s.split(',')
+        .map(|v| v.trim().parse().ok().expect("comma-separated list"))
+        .collect()
+}
+
+fn main() {
+    let mut sizes: Vec<String> = vec!["2k".into(), "10k".into(), "50k".into()];
+    let mut threads: Vec<usize> = vec![1, 2];
+    let (mut steps, mut settle) = (200, 20);
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let v = args.next().unwrap_or_else(|| panic!("{a} needs a value"));
+        match a.as_str() {
+            "--sizes" => sizes = list(&v),
+            "--threads" => threads = list(&v),
+            "--steps" => steps = v.parse().expect("--steps N"),
+            "--settle" => settle = v.parse().expect("--settle N"),
+            _ => panic!("unknown option {a}"),
+        }
+    }
+
+    println!(
+        "| size | threads | particles | fluid | unknowns | ms/step | µs/particle-step | \
+         neighbours % | predict % | ppe_assembly % | ppe_solve % | correct % | other % | \
+         iterations/solve (max) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    for s in &sizes {
+        let &(name, per_depth) = SIZES
+            .iter()
+            .find(|(n, _)| n == s)
+            .unwrap_or_else(|| panic!("size {s} is not one of 2k, 10k, 50k, 200k"));
+        for &t in &threads {
+            let r = run(name, per_depth, t, settle, steps);
+            let st = &r.stages;
+            let other = r.wall.saturating_sub(st.total());
+            println!(
+                "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) |",
+                r.size,
+                r.threads,
+                r.particles,
+                r.fluid,
+                r.unknowns,
+                r.ms_per_step(),
+                r.us_per_particle_step(),
+                r.share(st.neighbours),
+                r.share(st.predict),
+                r.share(st.ppe_assembly),
+                r.share(st.ppe_solve),
+                r.share(st.correct),
+                r.share(other),
+                r.mean_iterations(),
+                r.max_iterations,
+            );
+            rows.push(r);
+        }
+    }
+
+    println!();
+    for &t in &threads {
+        let sel: Vec<&Row> = rows.iter().filter(|r| r.threads == t).collect();
+        if sel.len() < 2 {
+            continue;
+        }
+        let time: Vec<(f64, f64)> = sel
+            .iter()
+            .map(|r| (r.particles as f64, r.ms_per_step()))
+            .collect();
+        let solve: Vec<(f64, f64)> = sel
+            .iter()
+            .map(|r| (r.particles as f64, r.stages.ppe_solve.as_secs_f64()))
+            .collect();
+        let rest: Vec<(f64, f64)> = sel
+            .iter()
+            .map(|r| {
+                let s = r.wall.saturating_sub(r.stages.ppe_solve);
+                (r.particles as f64, s.as_secs_f64())
+            })
+            .collect();
+        let iters: Vec<(f64, f64)> = sel
+            .iter()
+            .map(|r| (r.particles as f64, r.mean_iterations().max(1e-9)))
+            .collect();
+        println!(
+            "threads {t}: time/step ∝ N^{:.2}; PPE solve ∝ N^{:.2}; rest of the step ∝ N^{:.2}; \
+             iterations/solve ∝ N^{:.2} (least squares over {} sizes)",
+            slope(&time),
+            slope(&solve),
+            slope(&rest),
+            slope(&iters),
+            sel.len()
+        );
+    }
+    for pair in rows.chunks(2) {
+        if let [a, b] = pair {
+            if a.size == b.size && a.threads == 1 && b.threads == 2 {
+                println!(
+                    "{}: 2-thread speed-up {:.2}× (whole step), PPE solve {:.2}×",
+                    a.size,
+                    a.wall.as_secs_f64() / b.wall.as_secs_f64(),
+                    a.stages.ppe_solve.as_secs_f64() / b.stages.ppe_solve.as_secs_f64()
+                );
+            }
+        }
+    }
+}
