@@ -132,21 +132,6 @@ fn default_max_courant() -> f64 {
     0.5
 }
 
-/// How dummy particles take part in the pressure gradient.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum DummyPressure {
-    /// Dummies only fill the number density; the gradient skips them
-    /// (Koshizuka & Oka 1996). Near walls the gradient then sees a one-sided
-    /// neighbourhood.
-    Excluded,
-    /// Each dummy takes the pressure of its nearest wall particle plus the
-    /// hydrostatic difference ρ g (y_wall − y_dummy), and the gradient uses
-    /// it, so wall-adjacent fluid sees a full neighbourhood.
-    #[default]
-    Hydrostatic,
-}
-
 /// Options of the pressure solve.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -221,8 +206,11 @@ pub struct SolverConfig {
     pub ppe: PpeOptions,
     /// Pressure-gradient form (default: minimum-value, SPEC §2).
     pub gradient: GradientForm,
-    /// Dummy-particle pressure in the gradient.
-    pub dummy_pressure: DummyPressure,
+    /// Multiply the pressure gradient by the inverse moment matrix, so that
+    /// it is exact for linear fields at the free surface too (Khayyer &
+    /// Gotoh 2011). Default false (SPEC §2 as written).
+    #[serde(default)]
+    pub gradient_correction: bool,
     /// Fluid particles must stay inside; None disables the check.
     pub bounds: Option<Bounds>,
     /// Neighbour-list skin, in units of l0: lists are rebuilt once a particle
@@ -257,7 +245,7 @@ impl SolverConfig {
                 compressibility: 0.0,
             },
             gradient: GradientForm::MinimumValue,
-            dummy_pressure: DummyPressure::default(),
+            gradient_correction: false,
             bounds: None,
             skin: 0.2,
         }

@@ -10,6 +10,11 @@ use crate::Vec2;
 /// Spatial dimension d.
 pub const DIM: f64 = 2.0;
 
+/// Smallest determinant of the normalised moment matrix for which the
+/// corrected gradient inverts it (1 on the full lattice; a particle with
+/// neighbours on one line only has 0).
+pub const CORRECTION_MIN_DET: f64 = 0.05;
+
 /// The operator weights: kernel, radii, n0 and λ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Operators {
@@ -29,11 +34,6 @@ pub enum GradientForm {
     /// repulsive forces, the stabilising form of Koshizuka & Oka (1996).
     #[default]
     MinimumValue,
-    /// Σ ((φ_i + φ_j) − (φ̂_i + φ̂_j)) r_ij w / |r_ij|²: antisymmetric pair
-    /// terms, so the pressure force conserves linear momentum (CMPS).
-    ///
-    /// References: Khayyer, A. & Gotoh, H. (2008), Coastal Eng. J. 50(2), 179–207.
-    Khayyer2008,
 }
 
 impl Operators {
@@ -52,65 +52,79 @@ impl Operators {
             .sum()
     }
 
-    /// φ̂_i = min(φ_i, min over included neighbours inside r_e of φ_j).
+    /// φ̂_i = min(φ_i, min over neighbours inside r_e of φ_j); `value(j)`
+    /// gives φ_j, or None for a neighbour that does not take part.
     #[inline]
     pub fn local_minimum(
         &self,
         i: usize,
-        field: &[f64],
         pos: &[Vec2],
         nbrs: &[u32],
-        include: impl Fn(usize) -> bool,
+        value: impl Fn(usize) -> Option<f64>,
     ) -> f64 {
         let re2 = self.lattice.re_n * self.lattice.re_n;
+        let own = value(i).expect("the target particle has a value");
         nbrs.iter()
             .map(|&j| j as usize)
-            .filter(|&j| include(j) && (pos[j] - pos[i]).norm_squared() < re2)
-            .fold(field[i], |m, j| m.min(field[j]))
+            .filter(|&j| (pos[j] - pos[i]).norm_squared() < re2)
+            .filter_map(&value)
+            .fold(own, f64::min)
     }
 
     /// <∇φ>_i = (d / n0) Σ_{j≠i} (φ_j − φ_i′) r_ij w_ij / |r_ij|², with φ_i′ = φ_i
-    /// or φ̂_i according to `form` (SPEC §2, gradient). `minimum` holds φ̂
-    /// of every particle for [`GradientForm::Khayyer2008`] (see
-    /// [`Operators::local_minimum`]); the other forms ignore it.
-    /// Coincident pairs (r_ij = 0) have no direction and are skipped.
-    #[allow(clippy::too_many_arguments)]
+    /// or φ̂_i according to `form` (SPEC §2, gradient). `value(j)` gives φ_j
+    /// (None: j does not take part, e.g. a dummy particle). Coincident pairs (r_ij = 0) have no direction and are
+    /// skipped.
+    ///
+    /// With `corrected`, the sum is multiplied by the inverse of
+    /// (d/n0) Σ w r_ij r_ijᵀ / |r_ij|², which makes it exact for linear fields
+    /// on any neighbourhood that is not degenerate (References: Khayyer, A. &
+    /// Gotoh, H. (2011), J. Comput. Phys. 230, 3093–3118).
     #[inline]
     pub fn gradient(
         &self,
         i: usize,
-        field: &[f64],
-        minimum: &[f64],
         pos: &[Vec2],
         nbrs: &[u32],
         form: GradientForm,
-        include: impl Fn(usize) -> bool,
+        corrected: bool,
+        value: impl Fn(usize) -> Option<f64>,
     ) -> Vec2 {
         let re = self.lattice.re_n;
         let pi = pos[i];
         let base = match form {
-            GradientForm::Plain => field[i],
-            GradientForm::MinimumValue => self.local_minimum(i, field, pos, nbrs, &include),
-            GradientForm::Khayyer2008 => field[i] - minimum[i],
+            GradientForm::Plain => value(i).expect("the target particle has a value"),
+            GradientForm::MinimumValue => self.local_minimum(i, pos, nbrs, &value),
         };
         let mut g = Vec2::zeros();
+        // M = Σ w r_ij r_ijᵀ / |r_ij|², for the corrected gradient.
+        let mut m = nalgebra::Matrix2::<f64>::zeros();
         for &j in nbrs {
             let j = j as usize;
-            if !include(j) {
-                continue;
-            }
+            let Some(vj) = value(j) else { continue };
             let rij = pos[j] - pi;
             let r2 = rij.norm_squared();
             let w = self.kernel.weight(r2.sqrt(), re);
             if w > 0.0 && r2 > 0.0 {
-                let diff = match form {
-                    GradientForm::Khayyer2008 => field[j] - minimum[j] + base,
-                    _ => field[j] - base,
-                };
-                g += rij * (diff * w / r2);
+                g += rij * ((vj - base) * w / r2);
+                if corrected {
+                    m += rij * rij.transpose() * (w / r2);
+                }
             }
         }
-        g * (DIM / self.lattice.n0)
+        let scale = DIM / self.lattice.n0;
+        if corrected {
+            // C = (d/n0 · M)⁻¹ is the identity on the full lattice; it restores
+            // exactness for linear fields where the neighbourhood is truncated
+            // (free surface). Nearly degenerate neighbourhoods keep C = I.
+            let m = m * scale;
+            if m.determinant() > CORRECTION_MIN_DET {
+                if let Some(c) = m.try_inverse() {
+                    return c * g * scale;
+                }
+            }
+        }
+        g * scale
     }
 
     /// <∇²φ>_i = (2d / (λ n0)) Σ_{j≠i} (φ_j − φ_i) w_ij with the Laplacian

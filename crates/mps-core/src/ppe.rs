@@ -29,8 +29,9 @@ pub enum SourceTerm {
     /// S = −(ρ / Δt²)(n* − n0) / n0 (SPEC §3; Koshizuka & Oka 1996).
     #[default]
     NumberDensity,
-    /// S = (ρ / Δt) ∇·u* − γ (ρ / Δt²)(n* − n0) / n0: velocity divergence
-    /// plus a weighted density term, which smooths the pressure.
+    /// S = (ρ / Δt) ∇·u* − γ (ρ / Δt²)(n^k − n0) / n0: the velocity
+    /// divergence at r*, plus a weighted density term with the number
+    /// density n^k at the start of the step that corrects the drift of n.
     ///
     /// References: Tanaka, M. & Masunaga, T. (2010), J. Comput. Phys. 229;
     /// Kondo, M. & Koshizuka, S. (2011), Int. J. Numer. Meth. Fluids 65.
@@ -188,6 +189,8 @@ pub struct PpeInput<'a> {
     pub surface: &'a [bool],
     /// Number density n* at r*.
     pub number_density: &'a [f64],
+    /// Number density n^k at the start of the step (used by [`SourceTerm::Mixed`]).
+    pub start_number_density: &'a [f64],
     /// Neighbour lists valid at r*.
     pub neighbours: &'a NeighbourList,
     /// The operator weights.
@@ -322,13 +325,14 @@ impl PpeSystem {
                     }
                 }
                 *dw = *d - off;
-                let compression = (inp.number_density[i] - lat.n0) / lat.n0;
-                let compression = compression * inp.relaxation;
+                let compression = |n: f64| inp.relaxation * (n - lat.n0) / lat.n0;
                 let source = match inp.source {
-                    SourceTerm::NumberDensity => -(rho / (dt * dt)) * compression,
+                    SourceTerm::NumberDensity => {
+                        -(rho / (dt * dt)) * compression(inp.number_density[i])
+                    }
                     SourceTerm::Mixed { gamma } => {
                         (rho / dt) * divergence(i, inp.vel, pos, nb.of(i), ops)
-                            - gamma * (rho / (dt * dt)) * compression
+                            - gamma * (rho / (dt * dt)) * compression(inp.start_number_density[i])
                     }
                 };
                 *b = -source / f;

@@ -2,10 +2,10 @@
 //! predict (viscosity, gravity) → collide → number density and surface →
 //! PPE → correct → check.
 
-use crate::config::{ConfigError, DummyPressure, SolverConfig, TimeStep};
+use crate::config::{ConfigError, SolverConfig, TimeStep};
 use crate::kernel::LatticeConstants;
 use crate::neighbours::NeighbourList;
-use crate::operators::{GradientForm, Operators};
+use crate::operators::Operators;
 use crate::particles::{Kind, Particles};
 use crate::ppe::{PpeError, PpeInput, PpeSystem};
 use crate::Vec2;
@@ -129,9 +129,7 @@ pub struct Simulation {
     neighbours: NeighbourList,
     ppe: PpeSystem,
     scratch: Vec<Vec2>,
-    minimum: Vec<f64>,
-    /// (dummy, nearest wall particle) pairs, for [`DummyPressure::Hydrostatic`].
-    dummy_wall: Vec<(u32, u32)>,
+    start_number_density: Vec<f64>,
 }
 
 impl Simulation {
@@ -150,13 +148,9 @@ impl Simulation {
             neighbours,
             ppe: PpeSystem::new(),
             scratch: Vec::new(),
-            minimum: Vec::new(),
-            dummy_wall: Vec::new(),
+            start_number_density: Vec::new(),
         };
         sim.neighbours.build(&sim.particles.pos);
-        if config.dummy_pressure == DummyPressure::Hydrostatic {
-            sim.dummy_wall = nearest_walls(&sim.particles, &sim.neighbours);
-        }
         sim.update_number_density();
         Ok(sim)
     }
@@ -266,11 +260,23 @@ impl Simulation {
 
         // 1. Predict (SPEC §3 step 1): u* = u + Δt (ν ∇²u + g), r* = r + Δt u*.
         let nu = cfg.viscosity.total();
+        let mixed = matches!(cfg.ppe.source, crate::ppe::SourceTerm::Mixed { .. });
         let t = Instant::now();
-        if nu > 0.0 {
+        if nu > 0.0 || mixed {
             self.neighbours.update(&self.particles.pos);
         }
         timing.neighbours += t.elapsed();
+        if mixed {
+            // n^k at r^n for the density term of the mixed source.
+            let t = Instant::now();
+            self.update_number_density();
+            std::mem::swap(
+                &mut self.start_number_density,
+                &mut self.particles.number_density,
+            );
+            self.particles.number_density.resize(n, 0.0);
+            timing.ppe_assembly += t.elapsed();
+        }
         let t = Instant::now();
         {
             let ops = &self.ops;
@@ -340,6 +346,7 @@ impl Simulation {
                 kind: &p.kind,
                 surface: &p.surface,
                 number_density: &p.number_density,
+                start_number_density: &self.start_number_density,
                 neighbours: &self.neighbours,
                 ops: &self.ops,
                 density: cfg.density,
@@ -361,18 +368,6 @@ impl Simulation {
                 .par_iter_mut()
                 .for_each(|p| *p = p.max(0.0));
         }
-        if cfg.dummy_pressure == DummyPressure::Hydrostatic {
-            let p = &mut self.particles;
-            let rho_g = cfg.density * cfg.gravity;
-            for &(d, w) in &self.dummy_wall {
-                let (d, w) = (d as usize, w as usize);
-                p.pressure[d] = if p.pressure[w] > 0.0 {
-                    p.pressure[w] + rho_g * (p.pos[w].y - p.pos[d].y)
-                } else {
-                    0.0
-                };
-            }
-        }
         timing.ppe_solve += t.elapsed();
 
         // 5. Correct (SPEC §3 step 4): u' = −(Δt/ρ) ∇p, r += Δt u'.
@@ -383,19 +378,13 @@ impl Simulation {
             let p = &mut self.particles;
             let (pos, pressure, kind) = (&p.pos, &p.pressure, &p.kind);
             let form = cfg.gradient;
+            let corrected = cfg.gradient_correction;
             let scale = -dt / cfg.density;
-            let dummies = cfg.dummy_pressure == DummyPressure::Hydrostatic;
-            let has_p = |j: usize| dummies || kind[j].has_pressure();
-            if form == GradientForm::Khayyer2008 {
-                self.minimum.resize(n, 0.0);
-                self.minimum.par_iter_mut().enumerate().for_each(|(i, m)| {
-                    *m = ops.local_minimum(i, pressure, pos, nb.of(i), has_p);
-                });
-            }
-            let minimum = &self.minimum;
             self.scratch.par_iter_mut().enumerate().for_each(|(i, du)| {
                 *du = if kind[i] == Kind::Fluid {
-                    ops.gradient(i, pressure, minimum, pos, nb.of(i), form, has_p) * scale
+                    // Dummies carry no pressure (SPEC §2): they take no part.
+                    let value = |j: usize| kind[j].has_pressure().then(|| pressure[j]);
+                    ops.gradient(i, pos, nb.of(i), form, corrected, value) * scale
                 } else {
                     Vec2::zeros()
                 };
@@ -559,20 +548,4 @@ impl Simulation {
             }),
         }
     }
-}
-
-/// For every dummy particle, the nearest wall particle among its neighbours
-/// (ties: the lower index); dummies with none are left out.
-fn nearest_walls(p: &Particles, nb: &NeighbourList) -> Vec<(u32, u32)> {
-    (0..p.len())
-        .filter(|&d| p.kind[d] == Kind::Dummy)
-        .filter_map(|d| {
-            nb.of(d)
-                .iter()
-                .filter(|&&w| p.kind[w as usize] == Kind::Wall)
-                .map(|&w| ((p.pos[w as usize] - p.pos[d]).norm_squared(), w))
-                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
-                .map(|(_, w)| (d as u32, w))
-        })
-        .collect()
 }

@@ -191,8 +191,8 @@ fn operators_are_exact_on_a_full_lattice() {
                 checked += 1;
                 let n = ops.number_density(i, &pos, nb.of(i));
                 assert!((n - ops.lattice.n0).abs() < 1e-12 * n);
-                let g = ops.gradient(i, &linear, &[], &pos, nb.of(i), GradientForm::Plain, |_| {
-                    true
+                let g = ops.gradient(i, &pos, nb.of(i), GradientForm::Plain, false, |j| {
+                    Some(linear[j])
                 });
                 assert!(
                     (g.x - b).abs() < 1e-9 && (g.y - c).abs() < 1e-9,
@@ -247,8 +247,8 @@ fn operators_on_a_perturbed_lattice_have_a_measured_bounded_error() {
                 continue;
             }
             k += 1;
-            let g = ops.gradient(i, &linear, &[], &pos, nb.of(i), GradientForm::Plain, |_| {
-                true
+            let g = ops.gradient(i, &pos, nb.of(i), GradientForm::Plain, false, |j| {
+                Some(linear[j])
             });
             eg = eg.max((g - Vec2::new(2.0, -1.0)).norm() / 5f64.sqrt());
             el = el.max((ops.laplacian(i, &r2, &pos, nb.of(i), |_| true) - 4.0).abs() / 4.0);
@@ -273,31 +273,46 @@ fn minimum_value_gradient_is_repulsive_only() {
     // A uniform field has zero gradient in both forms; a field lower at one
     // neighbour gives a gradient whose every term points away from it.
     let mut f = vec![10.0; pos.len()];
-    let g = ops.gradient(
-        c,
-        &f,
-        &[],
-        &pos,
-        nb.of(c),
-        GradientForm::MinimumValue,
-        |_| true,
-    );
+    let g = ops.gradient(c, &pos, nb.of(c), GradientForm::MinimumValue, false, |j| {
+        Some(f[j])
+    });
     assert!(g.norm() < 1e-12);
     let right = pos
         .iter()
         .position(|p| (p - Vec2::new(l0, 0.0)).norm() < 1e-12)
         .unwrap();
     f[right] = 5.0;
-    let g = ops.gradient(
-        c,
-        &f,
-        &[],
-        &pos,
-        nb.of(c),
-        GradientForm::MinimumValue,
-        |_| true,
-    );
+    let g = ops.gradient(c, &pos, nb.of(c), GradientForm::MinimumValue, false, |j| {
+        Some(f[j])
+    });
     // φ̂ = 5: all other neighbours push with (10 − 5) > 0, symmetric except the
     // missing right term, so the gradient points left (−x).
     assert!(g.x < 0.0 && g.y.abs() < 1e-9, "{g:?}");
+}
+
+#[test]
+fn corrected_gradient_is_exact_at_a_free_surface() {
+    // Keep only the lower half-plane (y ≤ 0): a truncated neighbourhood as at
+    // a free surface. The plain sum is then off by about half in y; the
+    // corrected one is exact for a linear field.
+    let l0 = 0.02;
+    let (full, _) = lattice(8, l0);
+    let pos: Vec<Vec2> = full.into_iter().filter(|p| p.y <= 1e-12).collect();
+    let c = pos.iter().position(|p| p.norm() < 1e-12).unwrap();
+    let ops = ops_for(Kernel::QuarticSpline, l0, Radii::default());
+    let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
+    nb.build(&pos);
+    let f: Vec<f64> = pos.iter().map(|p| 3.0 * p.x - 9810.0 * p.y).collect();
+    let exact = Vec2::new(3.0, -9810.0);
+    let plain = ops.gradient(c, &pos, nb.of(c), GradientForm::Plain, false, |j| {
+        Some(f[j])
+    });
+    let corrected = ops.gradient(c, &pos, nb.of(c), GradientForm::Plain, true, |j| Some(f[j]));
+    println!("half-plane ∇: plain {plain:?}, corrected {corrected:?}, exact {exact:?}");
+    assert!(
+        (plain.y / exact.y - 0.5).abs() < 0.05,
+        "plain y ratio {}",
+        plain.y / exact.y
+    );
+    assert!((corrected - exact).norm() < 1e-9 * exact.norm());
 }

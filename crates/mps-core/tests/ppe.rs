@@ -51,6 +51,7 @@ fn assemble(s: &Setup, dt: f64) -> PpeSystem {
         kind: &s.p.kind,
         surface: &s.p.surface,
         number_density: &s.p.number_density,
+        start_number_density: &s.p.number_density,
         neighbours: &s.nb,
         ops: &s.ops,
         density: 1000.0,
