@@ -31,6 +31,7 @@ pub struct NeighbourList {
     // Cell-list scratch, kept between builds so rebuilding does not allocate.
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
+    cell_fill: Vec<u32>,
     sorted: Vec<u32>,
     counts: Vec<usize>,
 }
@@ -133,12 +134,11 @@ impl NeighbourList {
         }
         self.sorted.clear();
         self.sorted.resize(n, 0);
-        {
-            let mut fill = self.cell_start.clone();
-            for (i, &c) in self.cell_of.iter().enumerate() {
-                self.sorted[fill[c as usize] as usize] = i as u32;
-                fill[c as usize] += 1;
-            }
+        self.cell_fill.clear();
+        self.cell_fill.extend_from_slice(&self.cell_start);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.sorted[self.cell_fill[c as usize] as usize] = i as u32;
+            self.cell_fill[c as usize] += 1;
         }
 
         let cell_start = &self.cell_start;
@@ -174,6 +174,9 @@ impl NeighbourList {
 
         // Pass 2: fill, one block of rows per task, each writing its own slice.
         self.indices.clear();
+        // Headroom, so that a slowly growing pair count does not reallocate
+        // every rebuild.
+        self.indices.reserve(self.offsets[n] + self.offsets[n] / 16);
         self.indices.resize(self.offsets[n], 0);
         par_fill_rows(&self.offsets, &mut self.indices, |i, row| {
             let mut k = 0;
@@ -187,27 +190,37 @@ impl NeighbourList {
 }
 
 /// Fills the rows of a CSR array in parallel: `fill(i, row)` writes row i,
-/// `data[offsets[i]..offsets[i + 1]]`. Rows are grouped in fixed blocks of
-/// [`BLOCK`], so the split does not depend on the thread count.
+/// `data[offsets[i]..offsets[i + 1]]`. Each row is written by one sequential
+/// call, so the result does not depend on the thread count; the range is
+/// split recursively with `rayon::join`, which needs no heap allocation.
 pub(crate) fn par_fill_rows<T: Send>(
     offsets: &[usize],
     data: &mut [T],
     fill: impl Fn(usize, &mut [T]) + Sync,
 ) {
     let n = offsets.len() - 1;
-    let base0 = offsets[0];
-    let mut blocks = Vec::with_capacity(n.div_ceil(BLOCK));
-    let mut rest = &mut data[..offsets[n] - base0];
-    for b in (0..n).step_by(BLOCK) {
-        let e = (b + BLOCK).min(n);
-        let (head, tail) = rest.split_at_mut(offsets[e] - offsets[b]);
-        blocks.push((b, e, head));
-        rest = tail;
-    }
-    blocks.into_par_iter().for_each(|(b, e, out)| {
-        let base = offsets[b];
-        for i in b..e {
+    let base = offsets[0];
+    fill_range(offsets, &mut data[..offsets[n] - base], 0, n, &fill);
+}
+
+fn fill_range<T: Send>(
+    offsets: &[usize],
+    out: &mut [T],
+    lo: usize,
+    hi: usize,
+    fill: &(impl Fn(usize, &mut [T]) + Sync),
+) {
+    if hi - lo <= BLOCK {
+        let base = offsets[lo];
+        for i in lo..hi {
             fill(i, &mut out[offsets[i] - base..offsets[i + 1] - base]);
         }
-    });
+        return;
+    }
+    let mid = lo + (hi - lo) / 2;
+    let (left, right) = out.split_at_mut(offsets[mid] - offsets[lo]);
+    rayon::join(
+        || fill_range(offsets, left, lo, mid, fill),
+        || fill_range(offsets, right, mid, hi, fill),
+    );
 }

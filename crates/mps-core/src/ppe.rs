@@ -260,6 +260,7 @@ impl PpeSystem {
             a.row_ptr[u + 1] = a.row_ptr[u] + self.counts[u];
         }
         a.entries.clear();
+        a.entries.reserve(a.row_ptr[m] + a.row_ptr[m] / 16);
         a.entries.resize(a.row_ptr[m], (0, 0.0));
 
         // Artificial compressibility on the diagonal (Ikeda et al. 2001); it
