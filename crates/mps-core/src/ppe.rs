@@ -233,7 +233,6 @@ impl PpeSystem {
         }
         let m = self.particle_of.len();
         let ops = inp.ops;
-        let re2 = ops.lattice.re_lap * ops.lattice.re_lap;
         let (pos, nb) = (inp.pos, inp.neighbours);
         let unknown_of = &self.unknown_of;
         let particle_of = &self.particle_of;
@@ -250,8 +249,9 @@ impl PpeSystem {
                 .of(i)
                 .iter()
                 .filter(|&&j| {
-                    unknown_of[j as usize] != u32::MAX
-                        && (pos[j as usize] - pos[i]).norm_squared() < re2
+                    let j = j as usize;
+                    // The same test as the fill below: an unknown with w > 0.
+                    unknown_of[j] != u32::MAX && ops.weight_lap((pos[j] - pos[i]).norm()) > 0.0
                 })
                 .count();
             *c = k + 1;
@@ -400,9 +400,21 @@ impl PpeSystem {
                 self.particle_of[u]
             )));
         }
+        if let Some(u) = self.diag.iter().position(|d| !(d.is_finite() && *d > 0.0)) {
+            return Err(PpeError::Breakdown(format!(
+                "the row of particle {} has diagonal {:e}",
+                self.particle_of[u], self.diag[u]
+            )));
+        }
         self.x.clear();
         self.x
             .extend(self.particle_of.iter().map(|&i| pressure[i as usize]));
+        if let Some(u) = self.x.iter().position(|x| !x.is_finite()) {
+            return Err(PpeError::Breakdown(format!(
+                "the initial pressure of particle {} is not finite",
+                self.particle_of[u]
+            )));
+        }
         for &u in &self.pinned {
             self.x[u as usize] = 0.0;
         }

@@ -79,6 +79,19 @@ fn matrix_is_symmetric_and_equals_the_laplacian() {
     let a = &sys.matrix;
     let m = sys.unknowns();
     assert!(m > 100);
+    // One diagonal entry per row, columns strictly increasing.
+    for u in 0..m {
+        let row = &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]];
+        assert_eq!(
+            row.iter().filter(|e| e.0 as usize == u).count(),
+            1,
+            "row {u}"
+        );
+        assert!(
+            row.windows(2).all(|w| w[0].0 < w[1].0),
+            "row {u} not sorted"
+        );
+    }
     // Symmetry entry by entry.
     for u in 0..m {
         for &(c, v) in &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]] {
@@ -209,6 +222,46 @@ fn a_droplet_without_surface_is_pinned_not_singular() {
             0.0,
             "{solver:?}: {:?}",
             &pressure[first..first + 8]
+        );
+    }
+}
+
+#[test]
+fn a_neighbour_at_the_edge_of_the_kernel_does_not_corrupt_the_matrix() {
+    // Two particles a hair inside r_e where the quartic spline rounds to
+    // w ≤ 0: they must not be coupled, and no row may gain an empty slot.
+    let l0 = 0.02;
+    let ops = Operators::new(
+        Kernel::QuarticSpline,
+        LatticeConstants::new(Kernel::QuarticSpline, l0, Radii::default()),
+    );
+    let re = ops.lattice.re_lap;
+    let mut r = re;
+    while !(r * r < re * re && ops.weight_lap(r) <= 0.0) {
+        r = f64::from_bits(r.to_bits() - 1);
+        assert!(re - r < 1e-9 * re, "no rounding case found");
+    }
+    let mut p = Particles::new();
+    p.push(Vec2::new(0.0, 0.0), Vec2::zeros(), Kind::Fluid);
+    p.push(Vec2::new(r, 0.0), Vec2::zeros(), Kind::Fluid);
+    p.push(Vec2::new(r, l0), Vec2::zeros(), Kind::Fluid);
+    p.surface = vec![false, false, true];
+    p.number_density = vec![1.0; 3];
+    let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
+    nb.build(&p.pos);
+    let s = Setup { p, ops, nb };
+    let sys = assemble(&s, 1e-3);
+    let a = &sys.matrix;
+    for u in 0..sys.unknowns() {
+        let row = &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]];
+        assert_eq!(
+            row.iter().filter(|e| e.0 as usize == u).count(),
+            1,
+            "row {u}: {row:?}"
+        );
+        assert!(
+            row.iter().all(|e| e.1 != 0.0),
+            "row {u} has an empty slot: {row:?}"
         );
     }
 }
