@@ -133,7 +133,7 @@ fn default_max_courant() -> f64 {
 }
 
 /// Options of the pressure solve.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PpeOptions {
     /// Right-hand side. Default [`SourceTerm::NumberDensity`] (SPEC §3).
@@ -158,6 +158,20 @@ pub struct PpeOptions {
 
 fn one() -> f64 {
     1.0
+}
+
+impl Default for PpeOptions {
+    /// The same values as the serde defaults: SPEC §3's source, Jacobi-PCG
+    /// at 1e-8, negative pressures clamped, relaxation 1, no compressibility.
+    fn default() -> Self {
+        Self {
+            source: SourceTerm::default(),
+            solver: LinearSolver::default(),
+            clamp_negative: true,
+            relaxation: 1.0,
+            compressibility: 0.0,
+        }
+    }
 }
 
 fn yes() -> bool {
@@ -237,13 +251,7 @@ impl SolverConfig {
                 max_dt,
                 viscous_number: default_viscous_number(),
             },
-            ppe: PpeOptions {
-                source: SourceTerm::NumberDensity,
-                solver: LinearSolver::default(),
-                clamp_negative: true,
-                relaxation: 1.0,
-                compressibility: 0.0,
-            },
+            ppe: PpeOptions::default(),
             gradient: GradientForm::MinimumValue,
             gradient_correction: false,
             bounds: None,
@@ -342,6 +350,21 @@ impl SolverConfig {
                 ));
             }
         }
+        if !(self.ppe.relaxation > 0.0 && self.ppe.relaxation <= 1.0) {
+            return Err(ConfigError::new(
+                "ppe.relaxation",
+                format!("must be in (0, 1], got {}", self.ppe.relaxation),
+            ));
+        }
+        if !(self.ppe.compressibility.is_finite() && self.ppe.compressibility >= 0.0) {
+            return Err(ConfigError::new(
+                "ppe.compressibility",
+                format!(
+                    "must be finite and >= 0 Pa⁻¹, got {}",
+                    self.ppe.compressibility
+                ),
+            ));
+        }
         if let SourceTerm::Mixed { gamma } = self.ppe.source {
             if !(gamma.is_finite() && gamma >= 0.0) {
                 return Err(ConfigError::new(
@@ -373,5 +396,25 @@ pub struct ConfigError {
 impl ConfigError {
     fn new(field: &'static str, message: String) -> Self {
         Self { field, message }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ppe_defaults_agree_between_rust_and_toml() {
+        let from_toml: PpeOptions = toml_like_empty();
+        assert_eq!(PpeOptions::default(), from_toml);
+    }
+
+    /// Deserialises an empty table through serde's defaults.
+    fn toml_like_empty() -> PpeOptions {
+        serde::Deserialize::deserialize(serde::de::value::MapDeserializer::<
+            std::iter::Empty<(String, String)>,
+            serde::de::value::Error,
+        >::new(std::iter::empty()))
+        .expect("an empty table takes every default")
     }
 }
