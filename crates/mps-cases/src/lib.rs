@@ -1,3 +1,15 @@
-//! placeholder
+//! # mps-cases
+//!
+//! Scenes described by TOML files ([`scene`]), probes that reduce the
+//! particle state to observables ([`probe`]), a driver that runs a scene and
+//! writes CSV series, VTK snapshots and `summary.json` ([`run`]), and the
+//! writers they use ([`output`]). The `mps` command (`src/bin/mps.rs`) runs
+//! or checks any scene file.
 #![deny(missing_docs)]
+
 pub mod output;
+pub mod probe;
+pub mod run;
+pub mod scene;
+
+pub use scene::{Scene, SceneError, Warning};

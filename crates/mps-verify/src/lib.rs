@@ -17,3 +17,6 @@
 pub mod metrics;
 pub mod plot;
 pub mod reference;
+pub mod report;
+pub mod suite;
+pub mod theory;

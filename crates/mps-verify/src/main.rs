@@ -1,1 +1,61 @@
-fn main() {}
+//! `cargo run --release -p mps-verify [-- --quick] [--reports DIR]`: runs the
+//! validation suite and writes the reports.
+
+use clap::Parser;
+use mps_verify::suite::{run_all, Profile, Suite};
+use std::path::PathBuf;
+
+/// Runs the validation suite (SPEC §5–6) and writes Markdown pages and PNG plots.
+#[derive(Parser)]
+#[command(version, about)]
+struct Args {
+    /// Coarse spacings and fewer cases (about a minute): the profile of the tests.
+    #[arg(long)]
+    quick: bool,
+    /// Where the pages and plots go. Default `reports/` (full) or `target/reports-quick/` (quick).
+    #[arg(long)]
+    reports: Option<PathBuf>,
+    /// Where each run's CSVs and summary.json go. Default `target/verify-runs/<profile>/`.
+    #[arg(long)]
+    work: Option<PathBuf>,
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let profile = if args.quick {
+        Profile::quick()
+    } else {
+        Profile::full()
+    };
+    let root = workspace_root();
+    let reports = args.reports.unwrap_or_else(|| {
+        if args.quick {
+            root.join("target/reports-quick")
+        } else {
+            root.join("reports")
+        }
+    });
+    let work = args
+        .work
+        .unwrap_or_else(|| root.join("target/verify-runs").join(profile.name));
+    let start = std::time::Instant::now();
+    let mut suite = Suite {
+        profile,
+        reports: reports.clone(),
+        work,
+        log: Box::new(move |s| eprintln!("{:7.1} s  {s}", start.elapsed().as_secs_f64())),
+        cache: Default::default(),
+    };
+    let h = run_all(&mut suite)?;
+    println!("{}", h.render());
+    println!("reports written to {}", reports.display());
+    Ok(())
+}
+
+/// The workspace root (this crate lives in crates/mps-verify).
+fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap_or_else(|_| PathBuf::from("."))
+}

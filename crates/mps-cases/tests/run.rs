@@ -1,0 +1,328 @@
+//! Running scenes: outputs, summary, listed times, and failures that leave
+//! valid files behind.
+
+use std::path::Path;
+
+use mps_cases::run::{run, RunError, RunOptions};
+use mps_cases::Scene;
+use mps_core::StepError;
+
+/// A coarse, quick solitary wave (a few hundred fluid particles).
+const WAVE: &str = r#"
+name = "quick_wave"
+
+[domain]
+width = 3.0
+wall_height = 0.8
+
+[fluid]
+depth = 0.3
+initial = { kind = "solitary_wave", height = 0.2, crest_x = 1.5, velocity = "mass_consistent" }
+
+[numerics]
+particle_spacing = 0.05
+end_time = 0.06
+ppe = { source = { kind = "mixed", gamma = 0.2 } }
+
+[[probes]]
+kind = "crest"
+name = "crest"
+times = [0.0, 0.03]
+
+[[probes]]
+kind = "profile"
+name = "profile"
+times = [0.02, 0.06]
+
+[[probes]]
+kind = "runup"
+name = "runup"
+wall = "right"
+
+[[probes]]
+kind = "pressure"
+name = "bed"
+point = [1.5, 0.0]
+estimator = "linear_fit"
+average = [0.02, 0.06]
+
+[[probes]]
+kind = "surge_front"
+name = "front"
+times = [0.03]
+
+[output]
+sample_interval = 0.02
+snapshot_interval = 0.03
+"#;
+
+fn scene(sets: &[&str]) -> Scene {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scene::from_toml_str_with(WAVE, &sets, None).unwrap()
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json exists");
+    serde_json::from_str(&text).expect("summary.json is valid JSON")
+}
+
+/// Rows of a probe CSV (comment lines skipped), checking the header.
+fn rows(path: &Path, header: &[&str]) -> Vec<Vec<f64>> {
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let h: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
+    assert_eq!(h, header, "{}", path.display());
+    r.records()
+        .map(|rec| rec.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn a_run_writes_series_snapshots_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let s = scene(&[]);
+    let mut calls = 0;
+    let mut cb = |p: &mps_cases::run::Progress| {
+        calls += 1;
+        assert!(p.time > 0.0 && p.end_time == 0.06);
+    };
+    let sum = run(
+        &s,
+        RunOptions {
+            out_dir: Some(out.clone()),
+            max_steps: None,
+            progress: Some(&mut cb),
+        },
+    )
+    .unwrap();
+    assert_eq!(calls, sum.steps);
+    // The last step overshoots the end time by less than one Δt.
+    assert!(sum.simulated_time_s >= 0.06 && sum.simulated_time_s < 0.06 + sum.global.dt_max);
+    let j = summary(&out);
+    assert_eq!(j["status"]["state"], "completed");
+    assert_eq!(j["solver_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(j["scene"]["name"], "quick_wave");
+    assert_eq!(j["scene_hash"], mps_cases::run::scene_hash(&s));
+    assert!(
+        j["scene"]["numerics"]["time_step"]["max_dt"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    assert_eq!(j["steps"].as_u64().unwrap() as usize, sum.steps);
+
+    // Series: a row at 0, at the sampling times, and at the end.
+    let g = rows(
+        &out.join("global.csv"),
+        &[
+            "time_s",
+            "dt_s",
+            "courant",
+            "ppe_iterations",
+            "fluid",
+            "surface",
+            "max_speed_m/s",
+            "kinetic_energy_J/m",
+            "potential_energy_J/m",
+        ],
+    );
+    assert_eq!(g[0][0], 0.0);
+    assert!(g.len() >= 4, "{g:?}");
+    assert_eq!(g.last().unwrap()[0], sum.simulated_time_s);
+    let crest = rows(
+        &out.join("crest.csv"),
+        &["time_s", "crest_x_m", "crest_height_m"],
+    );
+    assert_eq!(crest.len(), g.len());
+    // The crest starts at x0 = 1.5 m and moves right; its height is that
+    // of the lattice tops (rows l0 = 0.05 m apart), within l0 of H = 0.2 m.
+    assert!(
+        (crest[0][1] - 1.5).abs() < 0.5 * 0.05 && (crest[0][2] - 0.2).abs() < 0.05,
+        "{crest:?}"
+    );
+    assert!(crest.last().unwrap()[1] > crest[0][1], "{crest:?}");
+    rows(
+        &out.join("runup.csv"),
+        &["time_s", "runup_m", "max_runup_m"],
+    );
+    rows(&out.join("bed.csv"), &["time_s", "pressure_Pa"]);
+    rows(&out.join("front.csv"), &["time_s", "front_x_m"]);
+    for t in ["0.0200", "0.0600"] {
+        let prof = rows(&out.join(format!("profile_t{t}.csv")), &["x_m", "eta_m"]);
+        // One row per lattice column holding fluid (59 at the start; a
+        // column can empty while its particles cross a bin boundary).
+        assert!(prof.len() >= 50 && prof.len() <= 59, "{}", prof.len());
+        assert!(prof.windows(2).all(|w| w[0][0] < w[1][0]), "sorted by x");
+    }
+    assert!(out.join("particles.pvd").exists());
+    assert!(out.join("particles_000000.vtp").exists());
+
+    // Figures at listed times.
+    let probes = j["probes"].as_array().unwrap();
+    let at = probes[0]["at"].as_array().unwrap();
+    assert_eq!(at.len(), 2);
+    assert_eq!(at[0]["time"], 0.0);
+    assert_eq!(at[1]["time"], 0.03);
+    let x = at[1]["x"].as_f64().unwrap();
+    // c = sqrt(g (h + H)) ≈ 2.2 m/s: about 7 cm in 0.03 s.
+    assert!(x > 1.5 && x < 1.65, "{x}");
+    assert_eq!(probes[1]["at"].as_array().unwrap().len(), 2);
+    assert!(probes[2]["max_m"].as_f64().is_some());
+    let avg = &probes[3]["average"];
+    assert!(
+        (avg["covered"].as_f64().unwrap() - 0.04).abs() < 1e-9,
+        "{avg}"
+    );
+    assert!(avg["mean_pa"].as_f64().unwrap() > 0.0);
+    assert_eq!(probes[4]["at"][0]["time"], 0.03);
+}
+
+#[test]
+fn a_step_limit_stops_early() {
+    let dir = tempfile::tempdir().unwrap();
+    let sum = run(
+        &scene(&[]),
+        RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            max_steps: Some(2),
+            progress: None,
+        },
+    )
+    .unwrap();
+    assert_eq!(sum.steps, 2);
+    let j = summary(dir.path());
+    assert_eq!(j["status"]["state"], "step_limit");
+}
+
+#[test]
+fn a_failed_run_leaves_a_valid_summary_and_csvs() {
+    let dir = tempfile::tempdir().unwrap();
+    // A huge fixed Δt with a low Courant limit: the first step fails.
+    let s = scene(&[r#"numerics.time_step={kind="fixed", dt=0.01, max_courant=0.05}"#]);
+    let warnings = s.validate().unwrap();
+    assert!(
+        !warnings.is_empty(),
+        "validation warns that this run will stop"
+    );
+    let err = run(
+        &s,
+        RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    let RunError::Step { source, .. } = &err else {
+        panic!("expected a step error, got {err:?}");
+    };
+    assert!(
+        matches!(source, StepError::CourantExceeded { step: 1, .. }),
+        "{source:?}"
+    );
+    let msg = err.to_string();
+    assert!(
+        msg.contains("step 1") && msg.contains("quick_wave"),
+        "{msg}"
+    );
+    let j = summary(dir.path());
+    assert_eq!(j["status"]["state"], "stopped");
+    assert_eq!(j["status"]["step"], 1);
+    assert!(j["status"]["message"].as_str().unwrap().contains("Courant"));
+    // Steps completed without error, and the time before the failed one.
+    assert_eq!(j["steps"], 0);
+    assert_eq!(j["simulated_time_s"], 0.0);
+    assert!(j["warnings"].as_array().unwrap().len() == warnings.len());
+    // The series hold their t = 0 row and parse.
+    let crest = rows(
+        &dir.path().join("crest.csv"),
+        &["time_s", "crest_x_m", "crest_height_m"],
+    );
+    assert_eq!(crest.len(), 1);
+    assert_eq!(crest[0][0], 0.0);
+    rows(
+        &dir.path().join("global.csv"),
+        &[
+            "time_s",
+            "dt_s",
+            "courant",
+            "ppe_iterations",
+            "fluid",
+            "surface",
+            "max_speed_m/s",
+            "kinetic_energy_J/m",
+            "potential_energy_J/m",
+        ],
+    );
+    // The state at the failure is kept for diagnosis.
+    assert!(dir.path().join("failure.vtp").exists());
+    let files: Vec<&str> = j["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert!(
+        files.contains(&"failure.vtp") && files.contains(&"crest.csv"),
+        "{files:?}"
+    );
+}
+
+#[test]
+fn a_particle_leaving_the_domain_names_it() {
+    // No head room and walls barely above the crest: a wave that runs up
+    // the right wall leaves the box. Use a dam break for a fast, sure exit.
+    let text = r#"
+name = "spill"
+[domain]
+width = 0.6
+wall_height = 0.45
+headroom = 0.0
+[fluid]
+depth = 0.0
+initial = { kind = "dam_break", column_width = 0.2, column_height = 0.4 }
+[numerics]
+particle_spacing = 0.04
+end_time = 2.0
+"#;
+    let s = Scene::from_toml_str(text).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let err = run(
+        &s,
+        RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    match &err {
+        RunError::Step {
+            source: StepError::LeftDomain { particle, .. },
+            ..
+        } => {
+            let j = summary(dir.path());
+            assert_eq!(
+                j["status"]["particle"].as_u64().unwrap() as usize,
+                *particle
+            );
+        }
+        other => panic!("expected LeftDomain, got {other:?}"),
+    }
+}
+
+#[test]
+fn an_invalid_scene_does_not_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let err = run(
+        &scene(&["numerics.end_time=0"]),
+        RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(err, RunError::Scene(_)), "{err:?}");
+    assert!(err.to_string().contains("numerics.end_time"));
+}

@@ -1,0 +1,329 @@
+//! The validation suite: each case runs its scenes, compares them with
+//! theory or experiment, writes one page under `reports/` with its plots,
+//! and returns the headline numbers that the index and the snapshot test use.
+
+pub mod convergence;
+pub mod runup;
+pub mod solitary;
+pub mod stability;
+pub mod still;
+pub mod tradeoff;
+
+use anyhow::Context as _;
+use mps_cases::run::{run, RunError, RunOptions, Summary};
+use mps_cases::Scene;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The shipped scene files, embedded so the suite runs from anywhere.
+pub mod scenes {
+    /// `solitary_channel.toml` (SPEC §5.1).
+    pub const CHANNEL: &str = include_str!("../../../mps-cases/scenes/solitary_channel.toml");
+    /// `runup_wall.toml` (SPEC §5.2).
+    pub const RUNUP: &str = include_str!("../../../mps-cases/scenes/runup_wall.toml");
+    /// `still_water.toml`.
+    pub const STILL: &str = include_str!("../../../mps-cases/scenes/still_water.toml");
+}
+
+/// Resolutions and case lists: the full profile for `reports/`, the quick
+/// one for tests and CI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    /// "full" or "quick".
+    pub name: &'static str,
+    /// Spacing of the solitary channel runs, m.
+    pub channel_spacing: f64,
+    /// Spacing of the run-up sweep, m.
+    pub runup_spacing: f64,
+    /// H/h of the run-up sweep (gaps ≤ 0.05 so every lab point in range
+    /// can be interpolated, never extrapolated).
+    pub runup_grid: Vec<f64>,
+    /// Still water: h / l0.
+    pub still_per_depth: f64,
+    /// Still water: end time, s (averages over its second half).
+    pub still_end: f64,
+    /// Convergence spacings, coarse to fine, constant ratio, m.
+    pub convergence_spacings: Vec<f64>,
+    /// Spacings of the speed–accuracy study, m.
+    pub tradeoff_spacings: Vec<f64>,
+    /// The spacing at which the speed–accuracy study varies the other settings, m.
+    pub tradeoff_base: f64,
+    /// Length of the long still-water run of the stability matrix, s.
+    pub long_still_end: f64,
+}
+
+impl Profile {
+    /// The full profile (reports/).
+    pub fn full() -> Self {
+        Self {
+            name: "full",
+            channel_spacing: 0.5 / 11.0,
+            runup_spacing: 0.025,
+            runup_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
+            still_per_depth: 20.0,
+            still_end: 4.0,
+            convergence_spacings: vec![0.05, 0.025, 0.0125],
+            tradeoff_spacings: vec![0.05, 0.5 / 15.0, 0.025],
+            tradeoff_base: 0.5 / 15.0,
+            long_still_end: 20.0,
+        }
+    }
+
+    /// The quick profile (tests, CI): coarse spacings, fewer cases.
+    pub fn quick() -> Self {
+        Self {
+            name: "quick",
+            channel_spacing: 0.05,
+            runup_spacing: 0.05,
+            runup_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
+            still_per_depth: 10.0,
+            still_end: 2.0,
+            convergence_spacings: vec![0.05, 0.05 / 2f64.sqrt(), 0.025],
+            tradeoff_spacings: vec![0.05, 0.05 / 2f64.sqrt()],
+            tradeoff_base: 0.05,
+            long_still_end: 5.0,
+        }
+    }
+}
+
+/// Where the suite writes: pages and plots, and the runs' own outputs.
+pub struct Suite {
+    /// The profile.
+    pub profile: Profile,
+    /// Report directory (pages and PNGs).
+    pub reports: PathBuf,
+    /// Directory for the runs' CSVs and summaries.
+    pub work: PathBuf,
+    /// Prints one progress line.
+    pub log: Box<dyn FnMut(&str)>,
+    /// Runs already done in this suite, by label (a case may reuse another's).
+    pub cache: std::collections::HashMap<String, (Vec<String>, Outcome)>,
+}
+
+/// One scene run: its summary, or how it stopped.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// Label (also the run's directory name).
+    pub label: String,
+    /// The summary of a completed run.
+    pub summary: Option<Summary>,
+    /// Why it stopped (validation or a failed step), if it did.
+    pub error: Option<String>,
+    /// The run's output directory.
+    pub dir: PathBuf,
+    /// Wall-clock time, s.
+    pub wall_s: f64,
+}
+
+impl Outcome {
+    /// The summary, or an error saying why there is none.
+    pub fn completed(&self) -> anyhow::Result<&Summary> {
+        self.summary.as_ref().ok_or_else(|| {
+            anyhow::anyhow!(
+                "run `{}` stopped: {}",
+                self.label,
+                self.error.as_deref().unwrap_or("?")
+            )
+        })
+    }
+
+    /// Particle-steps (all particles × steps): the cost measure of the reports.
+    pub fn particle_steps(&self) -> Option<f64> {
+        self.summary.as_ref().map(|s| {
+            let c = s.particles;
+            ((c.fluid + c.wall + c.dummy) * s.steps) as f64
+        })
+    }
+}
+
+impl Suite {
+    /// Runs `base` (scene TOML text) with `overrides` (`key=value`) as `label`.
+    /// A run that stops is an [`Outcome`] with its reason, not an error;
+    /// a failure to write outputs is an error.
+    pub fn run(
+        &mut self,
+        label: &str,
+        base: &str,
+        overrides: &[String],
+    ) -> anyhow::Result<Outcome> {
+        let mut all = vec![format!("name=\"{label}\"")];
+        all.extend_from_slice(overrides);
+        if let Some((ov, o)) = self.cache.get(label) {
+            anyhow::ensure!(ov == &all, "run label `{label}` reused with other settings");
+            return Ok(o.clone());
+        }
+        let o = self.run_uncached(label, base, &all)?;
+        self.cache.insert(label.to_string(), (all, o.clone()));
+        Ok(o)
+    }
+
+    fn run_uncached(&mut self, label: &str, base: &str, all: &[String]) -> anyhow::Result<Outcome> {
+        let dir = self.work.join(label);
+        (self.log)(&format!("[{}] {label}", self.profile.name));
+        let start = Instant::now();
+        let scene = match Scene::from_toml_str_with(base, all, None) {
+            Ok(s) => s,
+            Err(e) => {
+                return Ok(Outcome {
+                    label: label.into(),
+                    summary: None,
+                    error: Some(format!("refused by validation: {e}")),
+                    dir,
+                    wall_s: 0.0,
+                })
+            }
+        };
+        let result = run(
+            &scene,
+            RunOptions {
+                out_dir: Some(dir.clone()),
+                ..RunOptions::default()
+            },
+        );
+        let wall_s = start.elapsed().as_secs_f64();
+        match result {
+            Ok(summary) => Ok(Outcome {
+                label: label.into(),
+                summary: Some(summary),
+                error: None,
+                dir,
+                wall_s,
+            }),
+            Err(e @ (RunError::Scene(_) | RunError::Config { .. } | RunError::Step { .. })) => {
+                Ok(Outcome {
+                    label: label.into(),
+                    summary: None,
+                    error: Some(e.to_string()),
+                    dir,
+                    wall_s,
+                })
+            }
+            Err(e) => Err(e).with_context(|| format!("run `{label}`")),
+        }
+    }
+
+    /// Path of a report file.
+    pub fn page(&self, name: &str) -> PathBuf {
+        self.reports.join(name)
+    }
+}
+
+/// Reads named numeric columns of a CSV written by the runs (`#` comments).
+pub fn read_columns(path: &Path, names: &[&str]) -> anyhow::Result<Vec<Vec<f64>>> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(path)
+        .with_context(|| format!("reading {}", path.display()))?;
+    let headers = rdr.headers()?.clone();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            headers.iter().position(|h| h == *n).ok_or_else(|| {
+                anyhow::anyhow!("{}: no column `{n}` (has {:?})", path.display(), headers)
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let mut cols = vec![Vec::new(); names.len()];
+    for rec in rdr.records() {
+        let rec = rec?;
+        for (c, &i) in idx.iter().enumerate() {
+            cols[c].push(
+                rec[i]
+                    .parse::<f64>()
+                    .with_context(|| format!("{}: `{}`", path.display(), &rec[i]))?,
+            );
+        }
+    }
+    Ok(cols)
+}
+
+/// The headline numbers of every case, for the index page and the snapshot test.
+#[derive(Debug, Clone, Default)]
+pub struct Headlines {
+    /// (name, value, rounding note) in page order.
+    pub entries: Vec<(String, String)>,
+}
+
+impl Headlines {
+    /// Adds a number rounded to `digits` significant digits.
+    pub fn num(&mut self, name: &str, value: f64, digits: usize) {
+        self.entries
+            .push((name.into(), crate::report::sig(value, digits)));
+    }
+
+    /// Adds a text value.
+    pub fn text(&mut self, name: &str, value: impl Into<String>) {
+        self.entries.push((name.into(), value.into()));
+    }
+
+    /// `name: value` lines.
+    pub fn render(&self) -> String {
+        self.entries
+            .iter()
+            .map(|(k, v)| format!("{k}: {v}\n"))
+            .collect()
+    }
+}
+
+/// Runs every case and writes `index.md`.
+pub fn run_all(suite: &mut Suite) -> anyhow::Result<Headlines> {
+    std::fs::create_dir_all(&suite.reports)?;
+    let mut h = Headlines::default();
+    let t0 = Instant::now();
+    let sol = solitary::run(suite, &mut h)?;
+    let ru = runup::run(suite, &mut h)?;
+    let st = still::run(suite, &mut h)?;
+    let cv = convergence::run(suite, &mut h)?;
+    let tr = tradeoff::run(suite, &mut h)?;
+    let sb = stability::run(suite, &mut h)?;
+    let pages = [sol, ru, st, cv, tr, sb];
+    write_index(suite, &h, &pages, t0.elapsed().as_secs_f64())?;
+    Ok(h)
+}
+
+/// What a case page contributes to the index.
+pub struct PageSummary {
+    /// Page file name.
+    pub file: &'static str,
+    /// Title.
+    pub title: &'static str,
+    /// Headline lines (Markdown).
+    pub lines: Vec<String>,
+}
+
+fn write_index(
+    suite: &Suite,
+    _h: &Headlines,
+    pages: &[PageSummary],
+    wall_s: f64,
+) -> anyhow::Result<()> {
+    let mut s = String::new();
+    s.push_str("# MPS solver: validation report\n\n");
+    s.push_str(&format!(
+        "Generated by `cargo run --release -p mps-verify{}` (profile `{}`, {:.0} s of wall time on this machine). \
+         Every number below is recomputed by that command; the method is SPEC.md §1–3, the benchmarks §5–6.\n\n",
+        if suite.profile.name == "quick" { " -- --quick" } else { "" },
+        suite.profile.name,
+        wall_s
+    ));
+    for p in pages {
+        s.push_str(&format!("## [{}]({})\n\n", p.title, p.file));
+        for l in &p.lines {
+            s.push_str(&format!("- {l}\n"));
+        }
+        s.push('\n');
+    }
+    s.push_str(
+        "## Tuned coefficients, in plain words\n\n\
+         - PPE source: the shipped scenes use the mixed source of Tanaka & Masunaga (2010) with γ = 0.2 (velocity divergence plus 0.2 × the number-density deviation); \
+         SPEC §3's pure number-density source is the solver default and is measured in the speed–accuracy page. \
+         γ = 0.2 was picked because it gave the smallest spurious kinetic energy in still water among 0.01, 0.05, 0.2 and the pure density source.\n\
+         - Collision: Koshizuka et al. (1998), distance 0.5 l0, restitution 0.2 (literature values, not tuned).\n\
+         - Free surface: β = 0.97 (SPEC §3). Negative pressures are clamped to 0.\n\
+         - Kernel and radii: quartic spline (the paper's), r_e = 3.1 l0 for every operator.\n\
+         - Time step: Courant number 0.1 (SPEC §3). PPE: Jacobi-preconditioned CG to a relative residual of 1e-8.\n\
+         - Eddy viscosity ν_t = 0.002 m²/s where a run says so (the paper's value for its channel case); otherwise inviscid.\n",
+    );
+    crate::report::write_page(&suite.page("index.md"), &s)?;
+    Ok(())
+}

@@ -1,0 +1,225 @@
+//! Still water: pressure against depth beside ρ g z, the bottom-pressure
+//! error and its time history, the pressure noise, and the spurious
+//! kinetic energy.
+
+use super::{scenes, Headlines, PageSummary, Suite};
+use crate::plot::{self, Axes, LegendPosition, Series};
+use crate::report::{pct, sig, Table};
+use mps_cases::Scene;
+use mps_core::{Kind, Simulation};
+use std::time::Instant;
+
+/// Figures of one still-water run.
+#[derive(Debug, Clone)]
+pub struct StillFigures {
+    /// Mean bottom pressure over the second half / ρ g h.
+    pub bottom_ratio: f64,
+    /// Standard deviation of the bottom pressure over the second half / ρ g h.
+    pub noise: f64,
+    /// Mean kinetic energy over the third and the fourth quarter, J/m.
+    pub kinetic_quarters: (f64, f64),
+    /// Largest rise of any fluid particle above h over the second half, in l0.
+    pub surface_rise: f64,
+    /// Fluid particles at the start and the end.
+    pub fluid: (usize, usize),
+    /// Steps, wall time (s), particles.
+    pub cost: (usize, f64, usize),
+    /// (t, bottom pressure / ρ g h) every step.
+    pub history: Vec<(f64, f64)>,
+    /// (t, kinetic energy) every step.
+    pub kinetic: Vec<(f64, f64)>,
+    /// (depth below h, pressure / ρ g h at the end) of every fluid and wall particle.
+    pub profile: Vec<(f64, f64)>,
+}
+
+/// Runs still water at h/l0 = `per_depth` to `end` s.
+pub fn still_water(per_depth: f64, end: f64) -> anyhow::Result<StillFigures> {
+    let spacing = 0.5 / per_depth;
+    let scene = Scene::from_toml_str_with(
+        scenes::STILL,
+        &[
+            format!("numerics.particle_spacing={spacing}"),
+            format!("numerics.end_time={end}"),
+        ],
+        None,
+    )?;
+    let depth = scene.fluid.depth;
+    let width = scene.domain.width;
+    let (particles, cfg) = scene.build()?;
+    let rho_g_h = cfg.density * cfg.gravity * depth;
+    let bottom: Vec<usize> = (0..particles.len())
+        .filter(|&i| {
+            particles.kind[i] == Kind::Wall
+                && particles.pos[i].y.abs() < 1e-9
+                && (particles.pos[i].x - 0.5 * width).abs() < 0.25 * width
+        })
+        .collect();
+    anyhow::ensure!(
+        !bottom.is_empty(),
+        "no bed wall particles in the middle of the tank"
+    );
+    let fluid0 = particles.count(Kind::Fluid);
+    let n = particles.len();
+    let mut sim = Simulation::new(particles, cfg)?;
+    let start = Instant::now();
+    let (mut history, mut kinetic) = (Vec::new(), Vec::new());
+    let mut rise: f64 = 0.0;
+    while sim.time() < end {
+        let rec = sim.step()?;
+        let p = &sim.particles;
+        let pb = bottom.iter().map(|&i| p.pressure[i]).sum::<f64>() / bottom.len() as f64;
+        history.push((rec.time, pb / rho_g_h));
+        kinetic.push((rec.time, rec.kinetic_energy));
+        if rec.time >= 0.5 * end {
+            rise = p
+                .fluid_indices()
+                .map(|i| p.pos[i].y - depth)
+                .fold(rise, f64::max);
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let window: Vec<f64> = history
+        .iter()
+        .filter(|(t, _)| *t >= 0.5 * end)
+        .map(|x| x.1)
+        .collect();
+    let mean = window.iter().sum::<f64>() / window.len() as f64;
+    let var = window.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / window.len() as f64;
+    let quarter = |a: f64, b: f64| {
+        let v: Vec<f64> = kinetic
+            .iter()
+            .filter(|(t, _)| *t >= a * end && *t < b * end)
+            .map(|x| x.1)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    let p = &sim.particles;
+    let profile = (0..p.len())
+        .filter(|&i| p.kind[i] != Kind::Dummy && p.pos[i].y < depth + 1e-9)
+        .map(|i| (depth - p.pos[i].y, p.pressure[i] / rho_g_h))
+        .collect();
+    Ok(StillFigures {
+        bottom_ratio: mean,
+        noise: var.sqrt(),
+        kinetic_quarters: (quarter(0.5, 0.75), quarter(0.75, 1.0 + 1e-9)),
+        surface_rise: rise / spacing,
+        fluid: (fluid0, p.count(Kind::Fluid)),
+        cost: (sim.steps(), wall, n),
+        history,
+        kinetic,
+        profile,
+    })
+}
+
+/// Runs the case, writes `still_water.md`.
+pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
+    let (per_depth, end) = (suite.profile.still_per_depth, suite.profile.still_end);
+    (suite.log)(&format!(
+        "[{}] still water h/l0 = {per_depth}, {end} s",
+        suite.profile.name
+    ));
+    let f = still_water(per_depth, end)?;
+    let mut page = String::from("# Still water\n\n");
+    page.push_str(&format!(
+        "**Compared:** pressure against depth with the hydrostatic ρ g z; the bottom pressure (mean over the bed's wall \
+         particles in the middle half of the tank) against ρ g h, averaged over the second half of the run; its noise \
+         (standard deviation over that window, relative to ρ g h), which is what users of particle codes complain about \
+         most; and the kinetic energy of the spurious currents, which should decay in still water.\n\n\
+         **Settings:** tank 1.0 m, h = 0.5 m, h/l0 = {per_depth}, end time {end} s, inviscid (ν = 0), quartic spline \
+         r_e = 3.1 l0, mixed PPE source γ = 0.2, Courant 0.1 (Δt_max from sqrt(g h)), collision 0.5 l0.\n\n"
+    ));
+    let mut t = Table::new(&["figure", "value"]);
+    t.row(&[
+        "bottom pressure / ρ g h (mean, second half)".to_string(),
+        sig(f.bottom_ratio, 4),
+    ]);
+    t.row(&[
+        "bottom-pressure error".to_string(),
+        pct(f.bottom_ratio - 1.0, 2),
+    ]);
+    t.row(&[
+        "bottom-pressure noise (std / ρ g h)".to_string(),
+        pct(f.noise, 2).trim_start_matches('+').to_string(),
+    ]);
+    t.row(&[
+        "largest rise of a fluid particle above h (second half)".to_string(),
+        format!("{} l0", sig(f.surface_rise, 2)),
+    ]);
+    t.row(&[
+        "fluid particles, start → end".to_string(),
+        format!("{} → {}", f.fluid.0, f.fluid.1),
+    ]);
+    t.row(&[
+        "kinetic energy, mean of 3rd → 4th quarter (J/m)".to_string(),
+        format!(
+            "{} → {}",
+            sig(f.kinetic_quarters.0, 3),
+            sig(f.kinetic_quarters.1, 3)
+        ),
+    ]);
+    t.row(&[
+        "steps, particles, wall time".to_string(),
+        format!("{}, {}, {} s", f.cost.0, f.cost.2, sig(f.cost.1, 3)),
+    ]);
+    page.push_str(&t.render());
+    let decays = f.kinetic_quarters.1 < f.kinetic_quarters.0;
+    page.push_str(&format!(
+        "\n**Kinetic energy:** {}. Spurious currents start where the free surface meets the side walls: free-surface \
+         particles get only half of the support of a full neighbourhood from the MPS gradient (measured in \
+         `corrected_gradient_is_exact_at_a_free_surface`), the top layer compresses, and at the walls the resulting \
+         pressure difference drives a circulation. This is a known weakness of standard MPS and is reported, not tuned away.\n\n",
+        if decays { "it decays over the second half" } else { "it does **not** decay: it grows or stays at the level it reached" }
+    ));
+    plot::line_chart(
+        &suite.page("still_water_profile.png"),
+        "Still water: pressure against depth at the end",
+        "depth below the still-water level (m)",
+        "p / (ρ g h)",
+        &[
+            Series::points("MPS (fluid and wall particles)", f.profile.clone()),
+            Series::line("hydrostatic ρ g z", vec![(0.0, 0.0), (0.5, 1.0)]),
+        ],
+        Axes::linear().with_legend(LegendPosition::UpperLeft),
+    )?;
+    plot::line_chart(
+        &suite.page("still_water_history.png"),
+        "Still water: bottom pressure",
+        "t (s)",
+        "p_bottom / (ρ g h)",
+        &[
+            Series::line("MPS, bed wall particles (mean)", f.history.clone()),
+            Series::line("ρ g h", vec![(0.0, 1.0), (end, 1.0)]),
+        ],
+        Axes::linear(),
+    )?;
+    plot::line_chart(
+        &suite.page("still_water_energy.png"),
+        "Still water: kinetic energy of the spurious currents",
+        "t (s)",
+        "kinetic energy (J/m)",
+        &[Series::line("MPS", f.kinetic.clone())],
+        Axes::linear(),
+    )?;
+    page.push_str("![pressure against depth](still_water_profile.png)\n\n![bottom pressure](still_water_history.png)\n\n![kinetic energy](still_water_energy.png)\n");
+    crate::report::write_page(&suite.page("still_water.md"), &page)?;
+    h.num("still.bottom_pressure_ratio", f.bottom_ratio, 4);
+    h.num("still.noise", f.noise, 2);
+    h.num("still.kinetic_q3", f.kinetic_quarters.0, 2);
+    h.num("still.kinetic_q4", f.kinetic_quarters.1, 2);
+    h.text("still.fluid_kept", format!("{}/{}", f.fluid.1, f.fluid.0));
+    Ok(PageSummary {
+        file: "still_water.md",
+        title: "Still water",
+        lines: vec![format!(
+            "Bottom pressure {} of ρ g h (error {}), noise {} of ρ g h; kinetic energy {} ({} → {} J/m); {} of {} particles kept.",
+            sig(f.bottom_ratio, 4),
+            pct(f.bottom_ratio - 1.0, 2),
+            pct(f.noise, 1).trim_start_matches('+'),
+            if decays { "decays" } else { "does not decay" },
+            sig(f.kinetic_quarters.0, 3),
+            sig(f.kinetic_quarters.1, 3),
+            f.fluid.1,
+            f.fluid.0
+        )],
+    })
+}
