@@ -374,8 +374,7 @@ pub fn run(scene: &Scene, options: RunOptions<'_>) -> Result<Summary, RunError> 
         }
         Err(Failure::Step { time, error }) => {
             let (step, particle) = step_and_particle(&error);
-            // The solver counts the failed step; the summary does not.
-            summary.steps = step.saturating_sub(1);
+            // The solver counts only completed steps (summary.steps above).
             summary.simulated_time_s = time;
             summary.status = Status::Stopped {
                 step: Some(step),

@@ -216,7 +216,7 @@ pub struct Numerics {
     /// Pressure solve. Default mps-core's: number-density source (SPEC §3),
     /// Jacobi-PCG with tolerance 1e-8, negative pressures clamped,
     /// relaxation 1, no compressibility.
-    #[serde(default = "default_ppe")]
+    #[serde(default)]
     pub ppe: PpeOptions,
     /// Pressure-gradient form. Default `"minimum_value"` (SPEC §2).
     #[serde(default)]
@@ -236,11 +236,6 @@ fn default_beta() -> f64 {
 }
 fn default_skin() -> f64 {
     0.2
-}
-/// mps-core's PPE defaults (the derived `Default` of `PpeOptions` is not
-/// them: it has `clamp_negative = false`, `relaxation = 0`).
-fn default_ppe() -> PpeOptions {
-    SolverConfig::water(1.0, 1.0).ppe
 }
 
 /// How Δt is chosen: [`mps_core::TimeStep`] with a derived Δt_max.

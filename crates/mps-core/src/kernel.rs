@@ -52,16 +52,22 @@ impl Kernel {
 #[serde(deny_unknown_fields)]
 pub struct Radii {
     /// r_e of number density and gradient, in units of l0. Default 3.1.
+    #[serde(default = "default_re")]
     pub number_density: f64,
     /// r_e of the Laplacian, in units of l0. Default 3.1.
+    #[serde(default = "default_re")]
     pub laplacian: f64,
+}
+
+fn default_re() -> f64 {
+    3.1
 }
 
 impl Default for Radii {
     fn default() -> Self {
         Self {
-            number_density: 3.1,
-            laplacian: 3.1,
+            number_density: default_re(),
+            laplacian: default_re(),
         }
     }
 }

@@ -68,7 +68,8 @@ impl StageTimes {
 }
 
 /// Why a step failed. The particle state is left as it was at the failure,
-/// so the caller can write it out for diagnosis.
+/// so the caller can write it out for diagnosis; [`Simulation::steps`] and
+/// [`Simulation::time`] still count only the completed steps.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StepError {
     /// A value became NaN or infinite.
@@ -399,8 +400,6 @@ impl Simulation {
                     *r += du[i] * dt;
                 });
         }
-        self.step = step;
-        self.time += dt;
         self.check_finite(step)?;
         self.check_bounds(step)?;
 
@@ -416,6 +415,9 @@ impl Simulation {
                 });
             }
         }
+        // Only a step that passed every check counts.
+        self.step = step;
+        self.time += dt;
         let (kinetic_energy, potential_energy) = self.energy();
         let p = &self.particles;
         let fluid = p.count(Kind::Fluid);

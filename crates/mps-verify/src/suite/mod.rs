@@ -74,7 +74,8 @@ impl Profile {
         Self {
             name: "quick",
             channel_spacing: 0.05,
-            runup_spacing: 0.05,
+            // The coarsest spacing that resolves H/h = 0.29 with 4 particles per H.
+            runup_spacing: 0.5 / 15.0,
             runup_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
             still_per_depth: 10.0,
             still_end: 2.0,
@@ -245,6 +246,11 @@ pub struct Headlines {
 }
 
 impl Headlines {
+    /// The value of `name` as a number, if it is one.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.entries.iter().find(|(k, _)| k == name).and_then(|(_, v)| v.parse().ok())
+    }
+
     /// Adds a number rounded to `digits` significant digits.
     pub fn num(&mut self, name: &str, value: f64, digits: usize) {
         self.entries
@@ -315,12 +321,12 @@ fn write_index(
     }
     s.push_str(
         "## Tuned coefficients, in plain words\n\n\
-         - PPE source: the shipped scenes use the mixed source of Tanaka & Masunaga (2010) with γ = 0.2 (velocity divergence plus 0.2 × the number-density deviation); \
-         SPEC §3's pure number-density source is the solver default and is measured in the speed–accuracy page. \
-         γ = 0.2 was picked because it gave the smallest spurious kinetic energy in still water among 0.01, 0.05, 0.2 and the pure density source.\n\
+         - PPE source: SPEC §3's number-density source everywhere (the solver default). The mixed source of Tanaka & Masunaga (2010) \
+         with γ = 0.2 gives quieter still water but slows the solitary wave and lowers the run-up; both are measured (still-water and speed–accuracy pages). \
+         No relaxation factor and no artificial compressibility.\n\
          - Collision: Koshizuka et al. (1998), distance 0.5 l0, restitution 0.2 (literature values, not tuned).\n\
          - Free surface: β = 0.97 (SPEC §3). Negative pressures are clamped to 0.\n\
-         - Kernel and radii: quartic spline (the paper's), r_e = 3.1 l0 for every operator.\n\
+         - Kernel and radii: quartic spline (the paper's), r_e = 3.1 l0 for every operator (the paper gives no r_e; 2.5, 3.1 and 4.0 and the classic kernel are compared in the speed–accuracy page).\n\
          - Time step: Courant number 0.1 (SPEC §3). PPE: Jacobi-preconditioned CG to a relative residual of 1e-8.\n\
          - Eddy viscosity ν_t = 0.002 m²/s where a run says so (the paper's value for its channel case); otherwise inviscid.\n",
     );

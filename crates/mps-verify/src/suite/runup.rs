@@ -76,7 +76,7 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
          The paper reports 3.7 % (MPS) and 1 % (SPH, Monaghan & Kos 1999); the data's own scatter floor \
          (best cubic through the 16 points) is {SCATTER_FLOOR} h (SPEC §5.2).\n\n\
          **Settings:** tank 3 m, h = 0.5 m, crest starting at x0 = 1.0 m, inviscid, paper's initial velocity, spacing {} m \
-         (h/l0 = {}), quartic spline r_e = 3.1 l0, mixed PPE source γ = 0.2, Courant 0.1. Note the 3 m tank of SPEC §5.2 is \
+         (h/l0 = {}), quartic spline r_e = 3.1 l0, SPEC §3's number-density PPE source, Courant 0.1. Note the 3 m tank of SPEC §5.2 is \
          shorter than a whole solitary wave (the wave is truncated at both walls, see the scene file), which the laboratory \
          wave was not.\n\n",
         data.source.join(" "),

@@ -98,7 +98,7 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
          The crest is the vertex of a least-squares parabola through the tops of the lattice columns near the highest \
          point (sub-spacing, `mps_cases::probe::crest_fit`).\n\n\
          **Settings:** channel 7.5 m, h = {depth} m, H = {height} m (H/h = {}), crest at x0 = {x0} m, spacing l0 = {} m \
-         (h/l0 = {}), quartic spline, r_e = 3.1 l0, Courant number 0.1, mixed PPE source (γ = 0.2), collision 0.5 l0. \
+         (h/l0 = {}), quartic spline, r_e = 3.1 l0, Courant number 0.1, SPEC §3's number-density PPE source, collision 0.5 l0. \
          Position errors are given relative to the distance travelled c t, so they measure the celerity.\n\n",
         sig(c, 4),
         sig(height / depth, 2),

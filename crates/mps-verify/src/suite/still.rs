@@ -32,17 +32,18 @@ pub struct StillFigures {
     pub profile: Vec<(f64, f64)>,
 }
 
-/// Runs still water at h/l0 = `per_depth` to `end` s.
-pub fn still_water(per_depth: f64, end: f64) -> anyhow::Result<StillFigures> {
+/// The PPE sources compared: (label, override or none).
+pub const SOURCES: [(&str, Option<&str>); 2] = [
+    ("SPEC §3 number-density source (default)", None),
+    ("mixed source, γ = 0.2", Some("numerics.ppe.source={kind=\"mixed\",gamma=0.2}")),
+];
+
+/// Runs still water at h/l0 = `per_depth` to `end` s with an optional override.
+pub fn still_water(per_depth: f64, end: f64, extra: Option<&str>) -> anyhow::Result<StillFigures> {
     let spacing = 0.5 / per_depth;
-    let scene = Scene::from_toml_str_with(
-        scenes::STILL,
-        &[
-            format!("numerics.particle_spacing={spacing}"),
-            format!("numerics.end_time={end}"),
-        ],
-        None,
-    )?;
+    let mut ov = vec![format!("numerics.particle_spacing={spacing}"), format!("numerics.end_time={end}")];
+    ov.extend(extra.map(str::to_string));
+    let scene = Scene::from_toml_str_with(scenes::STILL, &ov, None)?;
     let depth = scene.fluid.depth;
     let width = scene.domain.width;
     let (particles, cfg) = scene.build()?;
@@ -114,65 +115,48 @@ pub fn still_water(per_depth: f64, end: f64) -> anyhow::Result<StillFigures> {
 /// Runs the case, writes `still_water.md`.
 pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
     let (per_depth, end) = (suite.profile.still_per_depth, suite.profile.still_end);
-    (suite.log)(&format!(
-        "[{}] still water h/l0 = {per_depth}, {end} s",
-        suite.profile.name
-    ));
-    let f = still_water(per_depth, end)?;
     let mut page = String::from("# Still water\n\n");
     page.push_str(&format!(
         "**Compared:** pressure against depth with the hydrostatic ρ g z; the bottom pressure (mean over the bed's wall \
          particles in the middle half of the tank) against ρ g h, averaged over the second half of the run; its noise \
          (standard deviation over that window, relative to ρ g h), which is what users of particle codes complain about \
-         most; and the kinetic energy of the spurious currents, which should decay in still water.\n\n\
+         most; and the kinetic energy of the spurious currents, which should decay in still water. Two PPE source \
+         terms are compared: SPEC §3's number-density source (the solver's and the scenes' default) and the mixed \
+         source of Tanaka & Masunaga (2010) with γ = 0.2.\n\n\
          **Settings:** tank 1.0 m, h = 0.5 m, h/l0 = {per_depth}, end time {end} s, inviscid (ν = 0), quartic spline \
-         r_e = 3.1 l0, mixed PPE source γ = 0.2, Courant 0.1 (Δt_max from sqrt(g h)), collision 0.5 l0.\n\n"
+         r_e = 3.1 l0, Courant 0.1 (Δt_max from sqrt(g h)), collision 0.5 l0.\n\n"
     ));
-    let mut t = Table::new(&["figure", "value"]);
-    t.row(&[
-        "bottom pressure / ρ g h (mean, second half)".to_string(),
-        sig(f.bottom_ratio, 4),
-    ]);
-    t.row(&[
-        "bottom-pressure error".to_string(),
-        pct(f.bottom_ratio - 1.0, 2),
-    ]);
-    t.row(&[
-        "bottom-pressure noise (std / ρ g h)".to_string(),
-        pct(f.noise, 2).trim_start_matches('+').to_string(),
-    ]);
-    t.row(&[
-        "largest rise of a fluid particle above h (second half)".to_string(),
-        format!("{} l0", sig(f.surface_rise, 2)),
-    ]);
-    t.row(&[
-        "fluid particles, start → end".to_string(),
-        format!("{} → {}", f.fluid.0, f.fluid.1),
-    ]);
-    t.row(&[
-        "kinetic energy, mean of 3rd → 4th quarter (J/m)".to_string(),
-        format!(
-            "{} → {}",
-            sig(f.kinetic_quarters.0, 3),
-            sig(f.kinetic_quarters.1, 3)
-        ),
-    ]);
-    t.row(&[
-        "steps, particles, wall time".to_string(),
-        format!("{}, {}, {} s", f.cost.0, f.cost.2, sig(f.cost.1, 3)),
-    ]);
+    let mut figures = Vec::new();
+    for (name, extra) in SOURCES {
+        (suite.log)(&format!("[{}] still water h/l0 = {per_depth}, {end} s, {name}", suite.profile.name));
+        figures.push((name, still_water(per_depth, end, extra)?));
+    }
+    let mut t = Table::new(&["figure", SOURCES[0].0, SOURCES[1].0]);
+    let row = |t: &mut Table, name: &str, f: &dyn Fn(&StillFigures) -> String| {
+        t.row(&[name.to_string(), f(&figures[0].1), f(&figures[1].1)]);
+    };
+    row(&mut t, "bottom pressure / ρ g h (mean, second half)", &|f| sig(f.bottom_ratio, 4));
+    row(&mut t, "bottom-pressure error", &|f| pct(f.bottom_ratio - 1.0, 2));
+    row(&mut t, "bottom-pressure noise (std / ρ g h)", &|f| pct(f.noise, 2).trim_start_matches('+').to_string());
+    row(&mut t, "largest rise of a fluid particle above h (second half)", &|f| format!("{} l0", sig(f.surface_rise, 2)));
+    row(&mut t, "fluid particles, start → end", &|f| format!("{} → {}", f.fluid.0, f.fluid.1));
+    row(&mut t, "kinetic energy, mean of 3rd → 4th quarter (J/m)", &|f| {
+        format!("{} → {}", sig(f.kinetic_quarters.0, 3), sig(f.kinetic_quarters.1, 3))
+    });
+    row(&mut t, "steps, particles, wall time", &|f| format!("{}, {}, {} s", f.cost.0, f.cost.2, sig(f.cost.1, 3)));
     page.push_str(&t.render());
-    let decays = f.kinetic_quarters.1 < f.kinetic_quarters.0;
-    page.push_str(&format!(
-        "\n**Kinetic energy:** {}. Spurious currents start where the free surface meets the side walls: free-surface \
-         particles get only half of the support of a full neighbourhood from the MPS gradient (measured in \
+    page.push_str(
+        "\n**Kinetic energy:** spurious currents start where the free surface meets the side walls. Free-surface \
+         particles get only half of the support of a full neighbourhood from the MPS gradient (measured in the test \
          `corrected_gradient_is_exact_at_a_free_surface`), the top layer compresses, and at the walls the resulting \
-         pressure difference drives a circulation. This is a known weakness of standard MPS and is reported, not tuned away.\n\n",
-        if decays { "it decays over the second half" } else { "it does **not** decay: it grows or stays at the level it reached" }
-    ));
+         pressure difference drives a circulation. This is a known weakness of standard MPS; it is reported here, not \
+         tuned away. The mixed source damps it but also slows the solitary wave's crest and lowers the run-up \
+         (speed–accuracy page), so the scenes keep SPEC §3's source.\n\n",
+    );
+    let f = &figures[0].1;
     plot::line_chart(
         &suite.page("still_water_profile.png"),
-        "Still water: pressure against depth at the end",
+        "Still water: pressure against depth at the end (default source)",
         "depth below the still-water level (m)",
         "p / (ρ g h)",
         &[
@@ -187,7 +171,8 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "t (s)",
         "p_bottom / (ρ g h)",
         &[
-            Series::line("MPS, bed wall particles (mean)", f.history.clone()),
+            Series::line(figures[0].0, figures[0].1.history.clone()),
+            Series::line(figures[1].0, figures[1].1.history.clone()),
             Series::line("ρ g h", vec![(0.0, 1.0), (end, 1.0)]),
         ],
         Axes::linear(),
@@ -197,21 +182,25 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "Still water: kinetic energy of the spurious currents",
         "t (s)",
         "kinetic energy (J/m)",
-        &[Series::line("MPS", f.kinetic.clone())],
+        &[
+            Series::line(figures[0].0, figures[0].1.kinetic.clone()),
+            Series::line(figures[1].0, figures[1].1.kinetic.clone()),
+        ],
         Axes::linear(),
     )?;
     page.push_str("![pressure against depth](still_water_profile.png)\n\n![bottom pressure](still_water_history.png)\n\n![kinetic energy](still_water_energy.png)\n");
     crate::report::write_page(&suite.page("still_water.md"), &page)?;
-    h.num("still.bottom_pressure_ratio", f.bottom_ratio, 4);
-    h.num("still.noise", f.noise, 2);
-    h.num("still.kinetic_q3", f.kinetic_quarters.0, 2);
-    h.num("still.kinetic_q4", f.kinetic_quarters.1, 2);
-    h.text("still.fluid_kept", format!("{}/{}", f.fluid.1, f.fluid.0));
-    Ok(PageSummary {
-        file: "still_water.md",
-        title: "Still water",
-        lines: vec![format!(
-            "Bottom pressure {} of ρ g h (error {}), noise {} of ρ g h; kinetic energy {} ({} → {} J/m); {} of {} particles kept.",
+    let mut lines = Vec::new();
+    for (k, (name, f)) in figures.iter().enumerate() {
+        let tag = ["default", "mixed"][k];
+        h.num(&format!("still.{tag}.bottom_pressure_ratio"), f.bottom_ratio, 4);
+        h.num(&format!("still.{tag}.noise"), f.noise, 2);
+        h.num(&format!("still.{tag}.kinetic_q3"), f.kinetic_quarters.0, 2);
+        h.num(&format!("still.{tag}.kinetic_q4"), f.kinetic_quarters.1, 2);
+        h.text(&format!("still.{tag}.fluid_kept"), format!("{}/{}", f.fluid.1, f.fluid.0));
+        let decays = f.kinetic_quarters.1 < f.kinetic_quarters.0;
+        lines.push(format!(
+            "{name}: bottom pressure {} of ρ g h (error {}), noise {} of ρ g h; kinetic energy {} ({} → {} J/m); {} of {} particles kept.",
             sig(f.bottom_ratio, 4),
             pct(f.bottom_ratio - 1.0, 2),
             pct(f.noise, 1).trim_start_matches('+'),
@@ -220,6 +209,7 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             sig(f.kinetic_quarters.1, 3),
             f.fluid.1,
             f.fluid.0
-        )],
-    })
+        ));
+    }
+    Ok(PageSummary { file: "still_water.md", title: "Still water", lines })
 }

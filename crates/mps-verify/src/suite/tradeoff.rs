@@ -80,9 +80,9 @@ fn settings(suite: &Suite) -> Vec<Setting> {
         &["numerics.ppe.solver={kind=\"conjugate_gradient\",tolerance=1e-4}"],
     );
     add(
-        "density source",
-        "SPEC §3 number-density PPE source",
-        &["numerics.ppe.source={kind=\"number_density\"}"],
+        "mixed source",
+        "mixed PPE source, γ = 0.2 (Tanaka & Masunaga 2010)",
+        &["numerics.ppe.source={kind=\"mixed\",gamma=0.2}"],
     );
     if p.name == "full" {
         add(
@@ -209,7 +209,7 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
          and the channel case (error: |crest position − (x0 + c t)| / (c t) at t = 1 s). Cost: wall time of both runs on this \
          machine (noisy, shared, 2 cores) and particle-steps (all particles × steps: machine-independent). The Pareto \
          columns mark the settings no other setting beats in both wall time and that error. Everything not named is at \
-         its default (quartic spline, r_e = 3.1 l0, Courant 0.1, PPE tolerance 1e-8, mixed source γ = 0.2).\n\n{}\n{recommendation}\n\n",
+         its default (quartic spline, r_e = 3.1 l0, Courant 0.1, PPE tolerance 1e-8, SPEC §3's number-density source).\n\n{}\n{recommendation}\n\n",
         t.render()
     ));
     let series = |f: &dyn Fn(&Measured) -> Option<f64>, name: &str| -> Series {
