@@ -17,14 +17,36 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
         cache: Default::default(),
     };
     let h = run_all(&mut suite).expect("the quick suite runs");
-    for page in ["index.md", "solitary.md", "runup.md", "still_water.md", "convergence.md", "speed_accuracy.md", "stability.md"] {
-        let text = std::fs::read_to_string(suite.reports.join(page)).unwrap_or_else(|e| panic!("{page}: {e}"));
+    for page in [
+        "index.md",
+        "solitary.md",
+        "runup.md",
+        "still_water.md",
+        "convergence.md",
+        "speed_accuracy.md",
+        "stability.md",
+    ] {
+        let text = std::fs::read_to_string(suite.reports.join(page))
+            .unwrap_or_else(|e| panic!("{page}: {e}"));
         assert!(!text.contains("NaN"), "{page} shows a NaN");
     }
-    for png in ["runup.png", "still_water_profile.png", "speed_accuracy.png", "solitary_profiles_channel_inviscid.png"] {
-        assert!(std::fs::metadata(suite.reports.join(png)).map(|m| m.len() > 10_000).unwrap_or(false), "{png}");
+    for png in [
+        "runup.png",
+        "still_water_profile.png",
+        "speed_accuracy.png",
+        "solitary_profiles_channel_inviscid.png",
+    ] {
+        assert!(
+            std::fs::metadata(suite.reports.join(png))
+                .map(|m| m.len() > 10_000)
+                .unwrap_or(false),
+            "{png}"
+        );
     }
-    let get = |k: &str| h.get(k).unwrap_or_else(|| panic!("headline `{k}` missing or not a number:\n{}", h.render()));
+    let get = |k: &str| {
+        h.get(k)
+            .unwrap_or_else(|| panic!("headline `{k}` missing or not a number:\n{}", h.render()))
+    };
 
     // Physics at the quick profile, with the bounds measured and stated in
     // the closing note of the validation issue (figures in brackets).
@@ -33,11 +55,18 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
     assert!(get("solitary.channel_inviscid.crest_position_error_t1").abs() < 0.03);
     // Crest height at t = 1 s within 10 % of H [+3 %].
     assert!(get("solitary.channel_inviscid.crest_height_error_t1").abs() < 0.10);
-    // Run-up against the laboratory points: RMSE below 0.25 h.
-    assert!(get("runup.rmse_h") < 0.25, "run-up RMSE {}", get("runup.rmse_h"));
-    // Still water keeps the hydrostatic bottom pressure within 10 % and every particle.
+    // Run-up against the 16 laboratory points at l0 = h/15: RMSE below
+    // 0.15 h [0.111 h].
+    assert!(
+        get("runup.rmse_h") < 0.15,
+        "run-up RMSE {}",
+        get("runup.rmse_h")
+    );
+    // Still water at h/l0 = 10 keeps the hydrostatic bottom pressure within
+    // 10 % [+7.5 % default source, +5.5 % mixed] and every particle.
     assert!((get("still.default.bottom_pressure_ratio") - 1.0).abs() < 0.10);
     assert!((get("still.mixed.bottom_pressure_ratio") - 1.0).abs() < 0.10);
+    assert!(h.render().contains("still.default.fluid_kept: 190/190"));
     // No result file of the stability matrix holds a NaN.
     assert_eq!(get("stability.files_with_nan"), 0.0);
 

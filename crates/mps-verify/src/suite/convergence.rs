@@ -95,7 +95,9 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
                     sig(ex, 4),
                     pct(gci, 2).trim_start_matches('+').to_string(),
                 ),
-                Err(e) if e.contains("differ in sign") => ("none (oscillatory)".into(), "—".into(), "—".into()),
+                Err(e) if e.contains("differ in sign") => {
+                    ("none (oscillatory)".into(), "—".into(), "—".into())
+                }
                 Err(e) => (format!("none ({e})"), "—".into(), "—".into()),
             },
             _ => ("—".into(), "—".into(), "—".into()),

@@ -248,7 +248,10 @@ pub struct Headlines {
 impl Headlines {
     /// The value of `name` as a number, if it is one.
     pub fn get(&self, name: &str) -> Option<f64> {
-        self.entries.iter().find(|(k, _)| k == name).and_then(|(_, v)| v.parse().ok())
+        self.entries
+            .iter()
+            .find(|(k, _)| k == name)
+            .and_then(|(_, v)| v.parse().ok())
     }
 
     /// Adds a number rounded to `digits` significant digits.

@@ -51,6 +51,23 @@ pub fn crest_errors(o: &Outcome, scene: &Scene) -> anyhow::Result<(f64, f64)> {
     Ok((((x - x0) - c * t) / (c * t), (height - hh) / hh))
 }
 
+/// Time window of the celerity fit, s.
+pub const FIT_WINDOW: (f64, f64) = (0.2, 1.0);
+
+/// Celerity from a least-squares line through the crest track x(t) in
+/// [`FIT_WINDOW`] (the crest probe's CSV, every sampled step), m/s.
+pub fn fitted_celerity(o: &Outcome) -> anyhow::Result<f64> {
+    let cols = super::read_columns(&o.dir.join("crest.csv"), &["time_s", "crest_x_m"])?;
+    let (ts, xs): (Vec<f64>, Vec<f64>) = cols[0]
+        .iter()
+        .zip(&cols[1])
+        .filter(|(t, x)| **t >= FIT_WINDOW.0 && **t <= FIT_WINDOW.1 && x.is_finite())
+        .map(|(t, x)| (*t, *x))
+        .unzip();
+    let line = crate::metrics::polyfit(&ts, &xs, 1)?;
+    Ok(line[1])
+}
+
 struct Variant {
     label: &'static str,
     title: &'static str,
@@ -116,6 +133,7 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         outcomes.push((v, scene, o));
     }
 
+    let mut celerities: Vec<(&str, f64, f64)> = Vec::new();
     let mut table = Table::new(&[
         "run",
         "t (s)",
@@ -148,6 +166,13 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             ]);
         }
         let (ex, eh) = crest_errors(o, scene)?;
+        let fitted = fitted_celerity(o)?;
+        celerities.push((v.title, fitted, c));
+        h.num(
+            &format!("solitary.{}.celerity_error", v.label),
+            fitted / c - 1.0,
+            3,
+        );
         h.num(
             &format!("solitary.{}.crest_position_error_t1", v.label),
             ex,
@@ -167,6 +192,26 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
     }
     page.push_str("## Crest against theory\n\n");
     page.push_str(&table.render());
+    let mut ct = Table::new(&[
+        "run",
+        "fitted celerity (m/s)",
+        "theory sqrt(g (h + H)) (m/s)",
+        "error",
+    ]);
+    for (title, fitted, c) in &celerities {
+        ct.row(&[
+            title.to_string(),
+            sig(*fitted, 4),
+            sig(*c, 4),
+            pct(fitted / c - 1.0, 2),
+        ]);
+    }
+    page.push_str(&format!(
+        "\nThe crest position at one instant jumps by up to a spacing as the ragged surface changes which column is \
+         highest; the celerity fitted by least squares to the crest track x(t) over {FIT_WINDOW:?} s (every sampled step) is \
+         the steadier measure:\n\n{}\n",
+        ct.render()
+    ));
 
     // Profiles at the four times, with the theoretical profile.
     page.push_str("\n## Free-surface profiles\n\nDots: tops of the lattice columns of the simulated fluid (η above still water); lines: the theoretical solitary wave at x0 + c t with height H.\n\n");

@@ -35,13 +35,19 @@ pub struct StillFigures {
 /// The PPE sources compared: (label, override or none).
 pub const SOURCES: [(&str, Option<&str>); 2] = [
     ("SPEC §3 number-density source (default)", None),
-    ("mixed source, γ = 0.2", Some("numerics.ppe.source={kind=\"mixed\",gamma=0.2}")),
+    (
+        "mixed source, γ = 0.2",
+        Some("numerics.ppe.source={kind=\"mixed\",gamma=0.2}"),
+    ),
 ];
 
 /// Runs still water at h/l0 = `per_depth` to `end` s with an optional override.
 pub fn still_water(per_depth: f64, end: f64, extra: Option<&str>) -> anyhow::Result<StillFigures> {
     let spacing = 0.5 / per_depth;
-    let mut ov = vec![format!("numerics.particle_spacing={spacing}"), format!("numerics.end_time={end}")];
+    let mut ov = vec![
+        format!("numerics.particle_spacing={spacing}"),
+        format!("numerics.end_time={end}"),
+    ];
     ov.extend(extra.map(str::to_string));
     let scene = Scene::from_toml_str_with(scenes::STILL, &ov, None)?;
     let depth = scene.fluid.depth;
@@ -128,22 +134,49 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
     ));
     let mut figures = Vec::new();
     for (name, extra) in SOURCES {
-        (suite.log)(&format!("[{}] still water h/l0 = {per_depth}, {end} s, {name}", suite.profile.name));
+        (suite.log)(&format!(
+            "[{}] still water h/l0 = {per_depth}, {end} s, {name}",
+            suite.profile.name
+        ));
         figures.push((name, still_water(per_depth, end, extra)?));
     }
     let mut t = Table::new(&["figure", SOURCES[0].0, SOURCES[1].0]);
     let row = |t: &mut Table, name: &str, f: &dyn Fn(&StillFigures) -> String| {
         t.row(&[name.to_string(), f(&figures[0].1), f(&figures[1].1)]);
     };
-    row(&mut t, "bottom pressure / ρ g h (mean, second half)", &|f| sig(f.bottom_ratio, 4));
-    row(&mut t, "bottom-pressure error", &|f| pct(f.bottom_ratio - 1.0, 2));
-    row(&mut t, "bottom-pressure noise (std / ρ g h)", &|f| pct(f.noise, 2).trim_start_matches('+').to_string());
-    row(&mut t, "largest rise of a fluid particle above h (second half)", &|f| format!("{} l0", sig(f.surface_rise, 2)));
-    row(&mut t, "fluid particles, start → end", &|f| format!("{} → {}", f.fluid.0, f.fluid.1));
-    row(&mut t, "kinetic energy, mean of 3rd → 4th quarter (J/m)", &|f| {
-        format!("{} → {}", sig(f.kinetic_quarters.0, 3), sig(f.kinetic_quarters.1, 3))
+    row(
+        &mut t,
+        "bottom pressure / ρ g h (mean, second half)",
+        &|f| sig(f.bottom_ratio, 4),
+    );
+    row(&mut t, "bottom-pressure error", &|f| {
+        pct(f.bottom_ratio - 1.0, 2)
     });
-    row(&mut t, "steps, particles, wall time", &|f| format!("{}, {}, {} s", f.cost.0, f.cost.2, sig(f.cost.1, 3)));
+    row(&mut t, "bottom-pressure noise (std / ρ g h)", &|f| {
+        pct(f.noise, 2).trim_start_matches('+').to_string()
+    });
+    row(
+        &mut t,
+        "largest rise of a fluid particle above h (second half)",
+        &|f| format!("{} l0", sig(f.surface_rise, 2)),
+    );
+    row(&mut t, "fluid particles, start → end", &|f| {
+        format!("{} → {}", f.fluid.0, f.fluid.1)
+    });
+    row(
+        &mut t,
+        "kinetic energy, mean of 3rd → 4th quarter (J/m)",
+        &|f| {
+            format!(
+                "{} → {}",
+                sig(f.kinetic_quarters.0, 3),
+                sig(f.kinetic_quarters.1, 3)
+            )
+        },
+    );
+    row(&mut t, "steps, particles, wall time", &|f| {
+        format!("{}, {}, {} s", f.cost.0, f.cost.2, sig(f.cost.1, 3))
+    });
     page.push_str(&t.render());
     page.push_str(
         "\n**Kinetic energy:** spurious currents start where the free surface meets the side walls. Free-surface \
@@ -193,11 +226,18 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
     let mut lines = Vec::new();
     for (k, (name, f)) in figures.iter().enumerate() {
         let tag = ["default", "mixed"][k];
-        h.num(&format!("still.{tag}.bottom_pressure_ratio"), f.bottom_ratio, 4);
+        h.num(
+            &format!("still.{tag}.bottom_pressure_ratio"),
+            f.bottom_ratio,
+            4,
+        );
         h.num(&format!("still.{tag}.noise"), f.noise, 2);
         h.num(&format!("still.{tag}.kinetic_q3"), f.kinetic_quarters.0, 2);
         h.num(&format!("still.{tag}.kinetic_q4"), f.kinetic_quarters.1, 2);
-        h.text(&format!("still.{tag}.fluid_kept"), format!("{}/{}", f.fluid.1, f.fluid.0));
+        h.text(
+            &format!("still.{tag}.fluid_kept"),
+            format!("{}/{}", f.fluid.1, f.fluid.0),
+        );
         let decays = f.kinetic_quarters.1 < f.kinetic_quarters.0;
         lines.push(format!(
             "{name}: bottom pressure {} of ρ g h (error {}), noise {} of ρ g h; kinetic energy {} ({} → {} J/m); {} of {} particles kept.",
@@ -211,5 +251,9 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             f.fluid.0
         ));
     }
-    Ok(PageSummary { file: "still_water.md", title: "Still water", lines })
+    Ok(PageSummary {
+        file: "still_water.md",
+        title: "Still water",
+        lines,
+    })
 }
