@@ -177,12 +177,12 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
     page.push_str(
         "**Compared:** every run either completes — with its energy drift (change of kinetic + potential energy over \
          the run, relative to the start; gravity waves convert one into the other, dissipation lowers the sum) and its \
-         particle count — or stops with the solver's or the scene validator's reason. No result file may hold a NaN. \
+         particle count — or stops with the solver's or the scene validator's reason. No result file may hold a non-finite value. \
          Courant numbers above 0.5 are refused by the scene validator; between 0.1 and 0.5 they run with a warning.\n\n",
     );
     page.push_str(&t.render());
     page.push_str(&format!(
-        "\n{completed} completed, {stopped} stopped with a reason; result files with a NaN or infinity: {nan}.\n"
+        "\n{completed} completed, {stopped} stopped with a reason; result files holding a non-finite value: {nan}.\n"
     ));
     h.num("stability.completed", completed as f64, 3);
     h.num("stability.stopped", stopped as f64, 3);
@@ -191,6 +191,6 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
     Ok(PageSummary {
         file: "stability.md",
         title: "Stability at the extremes",
-        lines: vec![format!("{completed} runs completed, {stopped} stopped with a reason, {nan} result files with a NaN.")],
+        lines: vec![format!("{completed} runs completed, {stopped} stopped with a reason, {nan} result files holding a non-finite value.")],
     })
 }
