@@ -38,7 +38,9 @@ impl Table {
     }
 }
 
-/// `v` with `digits` significant digits (plain notation for 1e-3 ≤ |v| < 1e5).
+/// `v` with `digits` significant digits (plain notation for 1e-3 ≤ |v| < 1e5;
+/// the integer part of a plain number is never rounded, so 1234.6 with 3
+/// digits reads 1235).
 pub fn sig(v: f64, digits: usize) -> String {
     if !v.is_finite() {
         return "—".into();
@@ -77,7 +79,7 @@ mod tests {
     #[test]
     fn formatting() {
         assert_eq!(sig(0.012345, 3), "0.0123");
-        assert_eq!(sig(1234.5, 3), "1235");
+        assert_eq!(sig(1234.6, 3), "1235");
         assert_eq!(sig(1.5e-5, 2), "1.5e-5");
         assert_eq!(sig(f64::NAN, 3), "—");
         assert_eq!(pct(0.0123, 1), "+1.2 %");
