@@ -29,7 +29,10 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
         let text = std::fs::read_to_string(suite.reports.join(page))
             .unwrap_or_else(|e| panic!("{page}: {e}"));
         // A non-finite number formats as "NaN", "inf" or "—" (report::sig).
-        assert!(!text.contains("NaN") && !text.contains("inf "), "{page} shows a non-finite number");
+        assert!(
+            !text.contains("NaN") && !text.contains("inf "),
+            "{page} shows a non-finite number"
+        );
     }
     for png in [
         "runup.png",
