@@ -1,1 +1,256 @@
-fn main() {}
+//! Benchmarks of the stages of the MPS step on still-water tanks of about
+//! 2 k, 10 k and 50 k particles (walls and dummies included):
+//!
+//! - `neighbours/<size>`: `NeighbourList::build` on the settled positions;
+//! - `ppe_assembly/<size>`: `PpeSystem::assemble` with the settled n* and
+//!   surface flags;
+//! - `ppe_solve/{pcg_cold,pcg_warm,cholesky}/<size>`: `PpeSystem::solve` with
+//!   the default Jacobi-PCG from p = 0 and from the pressure of the step
+//!   before, and with `LinearSolver::Cholesky`;
+//! - `step/<size>`: one full `Simulation::step`, each iteration on a fresh
+//!   clone of the settled simulation (the clone is not timed).
+//!
+//! Every stage runs on a rayon worker (`rayon::scope`), as inside
+//! `Simulation::step`; `ppe_solve/pcg_cold_outside_pool/{2k,10k}` calls the
+//! solve from the main thread instead, to show what that costs.
+//!
+//! Throughput is per particle, so criterion prints particles per second.
+//! Each tank is 2:1, walls 1.2 × depth high, `SolverConfig::water` defaults,
+//! settled for `SETTLE` steps from the initial lattice. Fixtures are built
+//! lazily, so a filter (`cargo bench --bench step -- step/2k`) only settles
+//! the tanks it needs.
+//!
+//! ```text
+//! RAYON_NUM_THREADS=1 cargo bench -p mps-core --bench step -- --save-baseline t1
+//! RAYON_NUM_THREADS=2 cargo bench -p mps-core --bench step -- --save-baseline t2
+//! ```
+
+use criterion::measurement::WallTime;
+use criterion::{
+    criterion_group, criterion_main, BatchSize, BenchmarkGroup, Criterion, SamplingMode, Throughput,
+};
+use mps_core::geometry::{dummy_layers_for, still_water_tank};
+use mps_core::ppe::PpeInput;
+use mps_core::{LinearSolver, NeighbourList, PpeSystem, Simulation, SolverConfig};
+use std::hint::black_box;
+use std::sync::OnceLock;
+use std::time::Duration;
+
+/// Tank depth in spacings for each size: 2 064, 10 115 and 50 018 particles.
+const SIZES: [(&str, usize); 3] = [("2k", 28), ("10k", 67), ("50k", 154)];
+
+/// Steps run from the initial lattice before anything is measured.
+const SETTLE: usize = 30;
+
+struct Fixture {
+    /// The settled simulation.
+    sim: Simulation,
+    /// Pressure after the step before the last one (the warm start of the
+    /// system assembled from the last step's state).
+    previous_pressure: Vec<f64>,
+    /// Δt of the next step, s.
+    dt: f64,
+}
+
+impl Fixture {
+    fn new(name: &str, per_depth: usize) -> Self {
+        let depth = 0.5;
+        let l0 = depth / per_depth as f64;
+        let cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
+        let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
+        let p = still_water_tank(2.0 * depth, depth, 1.2 * depth, l0, layers);
+        let mut sim = Simulation::new(p, cfg).expect("valid config");
+        for _ in 1..SETTLE {
+            sim.step().expect("settling step");
+        }
+        let previous_pressure = sim.particles.pressure.clone();
+        let rec = sim.step().expect("settling step");
+        let dt = sim.next_dt();
+        let fx = Self {
+            sim,
+            previous_pressure,
+            dt,
+        };
+        let mut sys = fx.system();
+        let pcg = LinearSolver::default();
+        let cold = sys.solve(&pcg, &mut fx.zeros()).expect("cold solve");
+        let warm = sys
+            .solve(&pcg, &mut fx.previous_pressure.clone())
+            .expect("warm solve");
+        eprintln!(
+            "fixture {name}: {} particles, {} unknowns, {} neighbour entries; \
+             last settling step {} iterations; PCG cold {} / warm {} iterations",
+            fx.sim.particles.len(),
+            cold.unknowns,
+            fx.sim.neighbours().indices.len(),
+            rec.ppe_iterations,
+            cold.iterations,
+            warm.iterations,
+        );
+        fx
+    }
+
+    fn input(&self) -> PpeInput<'_> {
+        let p = &self.sim.particles;
+        let cfg = self.sim.config();
+        PpeInput {
+            pos: &p.pos,
+            vel: &p.vel,
+            kind: &p.kind,
+            surface: &p.surface,
+            number_density: &p.number_density,
+            // Only read by the mixed source; the default source ignores it.
+            start_number_density: &p.number_density,
+            neighbours: self.sim.neighbours(),
+            ops: self.sim.operators(),
+            density: cfg.density,
+            dt: self.dt,
+            source: cfg.ppe.source,
+            relaxation: cfg.ppe.relaxation,
+            compressibility: cfg.ppe.compressibility,
+        }
+    }
+
+    fn system(&self) -> PpeSystem {
+        let mut sys = PpeSystem::new();
+        sys.assemble(&self.input());
+        sys
+    }
+
+    fn zeros(&self) -> Vec<f64> {
+        vec![0.0; self.sim.particles.len()]
+    }
+}
+
+/// Runs `f` on a worker of the global rayon pool, as `Simulation::step`
+/// runs its stages, so that the parallel loops inside are not each injected
+/// into the pool from outside (which costs a thread wake-up per loop).
+fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| f())
+}
+
+static FIXTURES: [OnceLock<Fixture>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+
+fn fixture(k: usize) -> &'static Fixture {
+    FIXTURES[k].get_or_init(|| Fixture::new(SIZES[k].0, SIZES[k].1))
+}
+
+/// Particle counts without building anything (for `Throughput`), from the
+/// same lattice rule as `still_water_tank`.
+fn particles_of(per_depth: usize) -> u64 {
+    let depth = 0.5;
+    let l0 = depth / per_depth as f64;
+    let layers = dummy_layers_for(SolverConfig::water(l0, 1.0).radii.laplacian);
+    still_water_tank(2.0 * depth, depth, 1.2 * depth, l0, layers).len() as u64
+}
+
+/// A group with small samples (10) and short times, so the whole bench
+/// runs in a few minutes; `flat` for the stages that take milliseconds.
+fn configure<'a>(c: &'a mut Criterion, name: &str, flat: bool) -> BenchmarkGroup<'a, WallTime> {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    if flat {
+        g.sampling_mode(SamplingMode::Flat);
+    }
+    g
+}
+
+fn neighbours(c: &mut Criterion) {
+    let mut g = configure(c, "neighbours", false);
+    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
+        g.throughput(Throughput::Elements(particles_of(per_depth)));
+        g.bench_function(name, |b| {
+            let fx = fixture(k);
+            let pos = &fx.sim.particles.pos;
+            let cfg = fx.sim.config();
+            let mut nb = NeighbourList::new(fx.sim.neighbours().radius(), cfg.skin * cfg.l0);
+            b.iter(|| on_pool(|| nb.build(black_box(pos))));
+        });
+    }
+    g.finish();
+}
+
+fn ppe_assembly(c: &mut Criterion) {
+    let mut g = configure(c, "ppe_assembly", false);
+    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
+        g.throughput(Throughput::Elements(particles_of(per_depth)));
+        g.bench_function(name, |b| {
+            let fx = fixture(k);
+            let input = fx.input();
+            let mut sys = PpeSystem::new();
+            b.iter(|| on_pool(|| sys.assemble(black_box(&input))));
+        });
+    }
+    g.finish();
+}
+
+fn ppe_solve(c: &mut Criterion) {
+    let mut g = configure(c, "ppe_solve", true);
+    let pcg = LinearSolver::default();
+    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
+        g.throughput(Throughput::Elements(particles_of(per_depth)));
+        g.bench_function(format!("pcg_cold/{name}"), |b| {
+            let fx = fixture(k);
+            let mut sys = fx.system();
+            b.iter_batched_ref(
+                || fx.zeros(),
+                |p| on_pool(|| sys.solve(&pcg, p).expect("solve")),
+                BatchSize::PerIteration,
+            );
+        });
+        g.bench_function(format!("pcg_warm/{name}"), |b| {
+            let fx = fixture(k);
+            let mut sys = fx.system();
+            b.iter_batched_ref(
+                || fx.previous_pressure.clone(),
+                |p| on_pool(|| sys.solve(&pcg, p).expect("solve")),
+                BatchSize::PerIteration,
+            );
+        });
+        if k < 2 {
+            // The same solve called from the main thread, as a library user
+            // would: each of PCG's parallel loops is then injected into the
+            // pool from outside.
+            g.bench_function(format!("pcg_cold_outside_pool/{name}"), |b| {
+                let fx = fixture(k);
+                let mut sys = fx.system();
+                b.iter_batched_ref(
+                    || fx.zeros(),
+                    |p| sys.solve(&pcg, p).expect("solve"),
+                    BatchSize::PerIteration,
+                );
+            });
+        }
+        g.bench_function(format!("cholesky/{name}"), |b| {
+            let fx = fixture(k);
+            let mut sys = fx.system();
+            b.iter_batched_ref(
+                || fx.zeros(),
+                |p| on_pool(|| sys.solve(&LinearSolver::Cholesky, p).expect("solve")),
+                BatchSize::PerIteration,
+            );
+        });
+    }
+    g.finish();
+}
+
+fn step(c: &mut Criterion) {
+    let mut g = configure(c, "step", true);
+    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
+        g.throughput(Throughput::Elements(particles_of(per_depth)));
+        g.bench_function(name, |b| {
+            let fx = fixture(k);
+            b.iter_batched_ref(
+                || fx.sim.clone(),
+                |sim| sim.step().expect("step"),
+                BatchSize::PerIteration,
+            );
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, neighbours, ppe_assembly, ppe_solve, step);
+criterion_main!(benches);

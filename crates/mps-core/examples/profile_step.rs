@@ -6,27 +6,30 @@
 //!
 //! ```text
 //! cargo run --release -p mps-core --example profile_step -- \
-//!     [--sizes 2k,10k,50k] [--threads 1,2] [--steps 200] [--settle 20]
+//!     [--sizes 2k,10k,50k] [--threads 1,2] [--steps 200] [--settle 20] \
+//!     [--solver pcg|cholesky] [--tolerance 1e-8]
 //! ```
 //!
 //! Every tank is 2:1 (width = 2 × depth), walls 1.2 × depth high, with the
 //! dummy layers `dummy_layers_for(r_e)` and `SolverConfig::water` defaults
 //! (quartic spline, r_e = 3.1 l0, Jacobi-PCG at 1e-8, warm start). The first
 //! `--settle` steps from the initial lattice are run but not measured.
+//! `--solver` and `--tolerance` change only `cfg.ppe.solver`.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::{Kind, Simulation, SolverConfig, StageTimes};
+use mps_core::{Kind, LinearSolver, Simulation, SolverConfig, StageTimes};
 use std::time::{Duration, Instant};
 
 /// Tank depth in spacings for each named size (total particles, walls and
-/// dummies included: 2061, 10 118, 50 016, 199 895).
+/// dummies included: 2 064, 10 115, 50 018, 199 9xx).
 const SIZES: [(&str, usize); 4] = [("2k", 28), ("10k", 67), ("50k", 154), ("200k", 312)];
 
 /// A settled-from-rest still-water simulation with `per_depth` spacings of depth.
-fn tank(per_depth: usize) -> Simulation {
+fn tank(per_depth: usize, solver: LinearSolver) -> Simulation {
     let depth = 0.5;
     let l0 = depth / per_depth as f64;
-    let cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
+    let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
+    cfg.ppe.solver = solver;
     let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
     let p = still_water_tank(2.0 * depth, depth, 1.2 * depth, l0, layers);
     Simulation::new(p, cfg).expect("valid config")
@@ -40,6 +43,10 @@ struct Row {
     unknowns: usize,
     steps: usize,
     wall: Duration,
+    /// CPU time of the process over the measured steps (all threads), if known.
+    cpu: Option<Duration>,
+    /// CPU time every other process took meanwhile (from `/proc/stat`).
+    others: Option<Duration>,
     stages: StageTimes,
     iterations: usize,
     max_iterations: usize,
@@ -55,19 +62,40 @@ impl Row {
     fn mean_iterations(&self) -> f64 {
         self.iterations as f64 / self.steps as f64
     }
+    /// CPU ms per step (all threads); on one thread, ms/step minus the time
+    /// the process waited for a core.
+    fn cpu_ms_per_step(&self) -> f64 {
+        self.cpu
+            .map(|c| c.as_secs_f64() * 1e3 / self.steps as f64)
+            .unwrap_or(f64::NAN)
+    }
+    /// Cores' worth of CPU that other processes used during the run.
+    fn other_load(&self) -> f64 {
+        self.others
+            .map(|c| c.as_secs_f64() / self.wall.as_secs_f64())
+            .unwrap_or(f64::NAN)
+    }
     fn share(&self, d: Duration) -> f64 {
         100.0 * d.as_secs_f64() / self.wall.as_secs_f64()
     }
 }
 
-fn run(size: &'static str, per_depth: usize, threads: usize, settle: usize, steps: usize) -> Row {
+/// What to run: steps, settling steps and the PPE solver.
+#[derive(Clone, Copy)]
+struct Protocol {
+    settle: usize,
+    steps: usize,
+    solver: LinearSolver,
+}
+
+fn run(size: &'static str, per_depth: usize, threads: usize, pr: Protocol) -> Row {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut sim = tank(per_depth);
-        for _ in 0..settle {
+        let mut sim = tank(per_depth, pr.solver);
+        for _ in 0..pr.settle {
             sim.step().expect("settling step");
         }
         let mut row = Row {
@@ -76,13 +104,16 @@ fn run(size: &'static str, per_depth: usize, threads: usize, settle: usize, step
             particles: sim.particles.len(),
             fluid: sim.particles.count(Kind::Fluid),
             unknowns: 0,
-            steps,
+            steps: pr.steps,
             wall: Duration::ZERO,
+            cpu: None,
+            others: None,
             stages: StageTimes::default(),
             iterations: 0,
             max_iterations: 0,
         };
-        for _ in 0..steps {
+        let (cpu0, busy0) = (process_cpu_time(), machine_busy_time());
+        for _ in 0..pr.steps {
             let t = Instant::now();
             let rec = sim.step().expect("step");
             row.wall += t.elapsed();
@@ -96,8 +127,43 @@ fn run(size: &'static str, per_depth: usize, threads: usize, settle: usize, step
             row.max_iterations = row.max_iterations.max(rec.ppe_iterations);
             row.unknowns = rec.ppe_unknowns;
         }
+        row.cpu = process_cpu_time()
+            .zip(cpu0)
+            .map(|(b, a)| b.saturating_sub(a));
+        row.others = machine_busy_time()
+            .zip(busy0)
+            .zip(row.cpu)
+            .map(|((b, a), own)| b.saturating_sub(a).saturating_sub(own));
         row
     })
+}
+
+/// User + system CPU time of this process (every thread), from
+/// `/proc/self/stat` (Linux; clock ticks taken as 100 Hz), or None.
+fn process_cpu_time() -> Option<Duration> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name, which is in parentheses and may hold spaces.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let (utime, stime): (u64, u64) = (f.get(11)?.parse().ok()?, f.get(12)?.parse().ok()?);
+    Some(Duration::from_millis(10 * (utime + stime)))
+}
+
+/// Busy (non-idle, non-iowait) CPU time of the whole machine, from the
+/// first line of `/proc/stat` (Linux; 100 Hz ticks), or None.
+fn machine_busy_time() -> Option<Duration> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let f: Vec<u64> = stat
+        .lines()
+        .next()?
+        .split_whitespace()
+        .skip(1)
+        .take(8)
+        .map(|v| v.parse().ok())
+        .collect::<Option<_>>()?;
+    // user nice system idle iowait irq softirq steal
+    let busy = f[0] + f[1] + f[2] + f[5] + f[6] + f[7];
+    Some(Duration::from_millis(10 * busy))
 }
 
 /// Least-squares slope of ln y against ln x.
@@ -120,25 +186,44 @@ fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
 fn main() {
     let mut sizes: Vec<String> = vec!["2k".into(), "10k".into(), "50k".into()];
     let mut threads: Vec<usize> = vec![1, 2];
-    let (mut steps, mut settle) = (200, 20);
+    let mut pr = Protocol {
+        settle: 20,
+        steps: 200,
+        solver: LinearSolver::default(),
+    };
+    let mut cholesky = false;
+    let mut tolerance = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let v = args.next().unwrap_or_else(|| panic!("{a} needs a value"));
         match a.as_str() {
             "--sizes" => sizes = list(&v),
             "--threads" => threads = list(&v),
-            "--steps" => steps = v.parse().expect("--steps N"),
-            "--settle" => settle = v.parse().expect("--settle N"),
+            "--steps" => pr.steps = v.parse().expect("--steps N"),
+            "--settle" => pr.settle = v.parse().expect("--settle N"),
+            "--solver" => cholesky = v == "cholesky",
+            "--tolerance" => tolerance = Some(v.parse::<f64>().expect("--tolerance X")),
             _ => panic!("unknown option {a}"),
         }
     }
+    if cholesky {
+        pr.solver = LinearSolver::Cholesky;
+    } else if let (Some(tol), LinearSolver::ConjugateGradient { tolerance, .. }) =
+        (tolerance, &mut pr.solver)
+    {
+        *tolerance = tol;
+    }
+    println!(
+        "solver {:?}, {} settling steps, {} measured steps",
+        pr.solver, pr.settle, pr.steps
+    );
 
     println!(
-        "| size | threads | particles | fluid | unknowns | ms/step | µs/particle-step | \
+        "| size | threads | particles | fluid | unknowns | ms/step | CPU ms/step | µs/particle-step | \
          neighbours % | predict % | ppe_assembly % | ppe_solve % | correct % | other % | \
-         iterations/solve (max) |"
+         iterations/solve (max) | other load (cores) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
     for s in &sizes {
         let &(name, per_depth) = SIZES
@@ -146,17 +231,18 @@ fn main() {
             .find(|(n, _)| n == s)
             .unwrap_or_else(|| panic!("size {s} is not one of 2k, 10k, 50k, 200k"));
         for &t in &threads {
-            let r = run(name, per_depth, t, settle, steps);
+            let r = run(name, per_depth, t, pr);
             let st = &r.stages;
             let other = r.wall.saturating_sub(st.total());
             println!(
-                "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) |",
+                "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) | {:.2} |",
                 r.size,
                 r.threads,
                 r.particles,
                 r.fluid,
                 r.unknowns,
                 r.ms_per_step(),
+                r.cpu_ms_per_step(),
                 r.us_per_particle_step(),
                 r.share(st.neighbours),
                 r.share(st.predict),
@@ -166,6 +252,7 @@ fn main() {
                 r.share(other),
                 r.mean_iterations(),
                 r.max_iterations,
+                r.other_load(),
             );
             rows.push(r);
         }
