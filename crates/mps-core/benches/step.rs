@@ -34,7 +34,7 @@ use criterion::{
     criterion_group, criterion_main, BatchSize, BenchmarkGroup, Criterion, SamplingMode, Throughput,
 };
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{PpeInput, Preconditioner};
+use mps_core::ppe::{PpeInput, Preconditioner, Projection};
 use mps_core::{LinearSolver, NeighbourList, PpeSystem, Simulation, SolverConfig};
 use std::hint::black_box;
 use std::sync::OnceLock;
@@ -104,6 +104,7 @@ impl Fixture {
             kind: &p.kind,
             surface: &p.surface,
             number_density: &p.number_density,
+            gravity: 9.81,
             // Only read by the mixed source; the default source ignores it.
             start_number_density: &p.number_density,
             neighbours: self.sim.neighbours(),
@@ -113,6 +114,7 @@ impl Fixture {
             source: cfg.ppe.source,
             relaxation: cfg.ppe.relaxation,
             compressibility: cfg.ppe.compressibility,
+            projection: Projection::Approximate,
         }
     }
 

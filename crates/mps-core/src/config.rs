@@ -2,7 +2,7 @@
 
 use crate::kernel::{Kernel, Radii};
 use crate::operators::GradientForm;
-use crate::ppe::{LinearSolver, SourceTerm};
+use crate::ppe::{LinearSolver, Projection, SourceTerm};
 use crate::Vec2;
 use serde::{Deserialize, Serialize};
 
@@ -155,6 +155,12 @@ pub struct PpeOptions {
     /// becomes ∇²p − (ρ/Δt²) α p = S. Default 0.
     #[serde(default)]
     pub compressibility: f64,
+    /// Approximate (SPEC §3) or exact projection. Default approximate. The
+    /// exact one needs the mixed source, `clamp_negative = false`, no
+    /// compressibility and no gradient correction; it does not use
+    /// [`SolverConfig::gradient`].
+    #[serde(default)]
+    pub projection: Projection,
 }
 
 fn one() -> f64 {
@@ -171,6 +177,7 @@ impl Default for PpeOptions {
             clamp_negative: true,
             relaxation: 1.0,
             compressibility: 0.0,
+            projection: Projection::Approximate,
         }
     }
 }
@@ -419,6 +426,41 @@ impl SolverConfig {
                 ));
             }
         }
+        if let Projection::Exact { stabilisation } = self.ppe.projection {
+            if !(stabilisation > 0.0 && stabilisation <= 1.0) {
+                return Err(ConfigError::new(
+                    "ppe.projection.stabilisation",
+                    format!("must be in (0, 1], got {stabilisation}; 0.05 is the default"),
+                ));
+            }
+            let needs = |field: &'static str, what: &str| {
+                Err(ConfigError::new(
+                    field,
+                    format!("the exact projection needs {what}"),
+                ))
+            };
+            if !matches!(self.ppe.source, SourceTerm::Mixed { .. }) {
+                return needs(
+                    "ppe.source",
+                    "the divergence source: set ppe.source = { kind = \"mixed\", gamma = 0.2 }",
+                );
+            }
+            if self.ppe.clamp_negative {
+                return needs(
+                    "ppe.clamp_negative",
+                    "negative pressures kept (a clamp undoes the projection): set it to false",
+                );
+            }
+            if self.gradient_correction {
+                return needs(
+                    "gradient_correction",
+                    "the uncorrected symmetric gradient (the adjoint of the divergence): set it to false",
+                );
+            }
+            if self.ppe.compressibility != 0.0 {
+                return needs("ppe.compressibility", "compressibility = 0");
+            }
+        }
         if let Some(w) = self.walls {
             if !(w.left.is_finite() && w.right.is_finite() && w.bed.is_finite() && w.left < w.right)
             {
@@ -477,6 +519,23 @@ mod tests {
     fn ppe_defaults_agree_between_rust_and_toml() {
         let from_toml: PpeOptions = toml_like_empty();
         assert_eq!(PpeOptions::default(), from_toml);
+    }
+
+    #[test]
+    fn exact_projection_refuses_what_would_undo_it() {
+        let mut cfg = SolverConfig::water(0.01, 1e-3);
+        cfg.ppe.projection = Projection::exact();
+        let field = |cfg: &SolverConfig| cfg.validate().map_err(|e| e.field);
+        assert_eq!(field(&cfg), Err("ppe.source"));
+        cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
+        assert_eq!(field(&cfg), Err("ppe.clamp_negative"));
+        cfg.ppe.clamp_negative = false;
+        assert_eq!(field(&cfg), Ok(()));
+        cfg.gradient_correction = true;
+        assert_eq!(field(&cfg), Err("gradient_correction"));
+        cfg.gradient_correction = false;
+        cfg.ppe.projection = Projection::Exact { stabilisation: 0.0 };
+        assert_eq!(field(&cfg), Err("ppe.projection.stabilisation"));
     }
 
     /// Deserialises an empty table through serde's defaults.

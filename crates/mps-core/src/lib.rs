@@ -28,5 +28,5 @@ pub use kernel::{Kernel, LatticeConstants, Radii};
 pub use neighbours::NeighbourList;
 pub use operators::{GradientForm, Operators};
 pub use particles::{Kind, Particles};
-pub use ppe::{LinearSolver, PpeError, PpeInfo, PpeSystem, SourceTerm};
+pub use ppe::{LinearSolver, PpeError, PpeInfo, PpeSystem, Projection, SourceTerm};
 pub use projection::{Simulation, StageTimes, StepError, StepRecord};

@@ -34,6 +34,12 @@ pub enum GradientForm {
     /// repulsive forces, the stabilising form of Koshizuka & Oka (1996).
     #[default]
     MinimumValue,
+    /// Σ (φ_j + φ_i) r_ij w / |r_ij|²: the negative adjoint of the
+    /// divergence of SPEC §2, used by the exact projection
+    /// ([`crate::ppe::Projection::Exact`]). Not exact for linear fields where
+    /// the neighbourhood is truncated: there (φ_i Σ r_ij w / |r_ij|²) pushes
+    /// particles away from their crowded side.
+    Symmetric,
 }
 
 impl Operators {
@@ -92,9 +98,11 @@ impl Operators {
     ) -> Vec2 {
         let re = self.lattice.re_n;
         let pi = pos[i];
-        let base = match form {
-            GradientForm::Plain => value(i).expect("the target particle has a value"),
-            GradientForm::MinimumValue => self.local_minimum(i, pos, nbrs, &value),
+        // φ_j − base, or φ_j + base for the symmetric form.
+        let (base, sign) = match form {
+            GradientForm::Plain => (value(i).expect("the target particle has a value"), -1.0),
+            GradientForm::MinimumValue => (self.local_minimum(i, pos, nbrs, &value), -1.0),
+            GradientForm::Symmetric => (value(i).expect("the target particle has a value"), 1.0),
         };
         let mut g = Vec2::zeros();
         // M = Σ w r_ij r_ijᵀ / |r_ij|², for the corrected gradient.
@@ -106,7 +114,7 @@ impl Operators {
             let r2 = rij.norm_squared();
             let w = self.kernel.weight(r2.sqrt(), re);
             if w > 0.0 && r2 > 0.0 {
-                g += rij * ((vj - base) * w / r2);
+                g += rij * ((vj + sign * base) * w / r2);
                 if corrected {
                     m += rij * rij.transpose() * (w / r2);
                 }

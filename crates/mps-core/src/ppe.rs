@@ -14,6 +14,9 @@
 //! connected group of unknowns touches the surface. A group that does not (a
 //! droplet whose particles all look interior, or a sealed box) has its
 //! pressure fixed by pinning its lowest-index particle to p = 0.
+//!
+//! [`Projection::Exact`] solves GᵀG p = b instead, G = −Dᵀ the adjoint of
+//! the divergence; see there.
 
 use crate::neighbours::{par_fill_rows, NeighbourList, BLOCK};
 use crate::operators::{Operators, DIM};
@@ -39,6 +42,69 @@ pub enum SourceTerm {
         /// γ, dimensionless, typically 0.01–0.05.
         gamma: f64,
     },
+}
+
+/// Which operator the pressure solve inverts, and where p = 0 is imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Projection {
+    /// SPEC §3: the MPS Laplacian of SPEC §2, p = 0 on the particles flagged
+    /// as free surface, and the gradient form of
+    /// [`crate::SolverConfig::gradient`] in the correction. The Laplacian is
+    /// not the divergence of that gradient, so the projection is approximate,
+    /// and a lattice of still water is not at rest in it: its top rows fall
+    /// (reports/still_water.md).
+    #[default]
+    Approximate,
+    /// The divergence D of SPEC §2 and its negative adjoint G = −Dᵀ (the
+    /// symmetric gradient, [`crate::GradientForm::Symmetric`], used in the
+    /// correction instead of the configured form): the PPE is GᵀG p = b for
+    /// every fluid particle and every wall particle within reach of the
+    /// fluid, and the correction is the least-squares (orthogonal) projection
+    /// of u* in the particle-mass inner product, which never adds kinetic
+    /// energy.
+    ///
+    /// - Free surface: no particle is flagged. In G a missing neighbour acts
+    ///   as one with p_j = −p_i, so p = 0 holds half a spacing beyond the
+    ///   outermost particles, where the surface is.
+    /// - Walls: D u = 0 at a wall particle keeps the fluid out; each dummy
+    ///   takes the pressure of its nearest wall particle plus ρ g Δy, so a
+    ///   hydrostatic field is whole next to the walls.
+    /// - Source: the divergence of u*, and γ ρ max(0, n^k − n0)/(n0 Δt²) of
+    ///   [`SourceTerm::Mixed`] at the fluid particles, which pushes
+    ///   compressed particles apart but never pulls the surface in.
+    /// - `stabilisation` ε adds ε K, K the graph Laplacian of the Laplacian
+    ///   weights, scaled as GᵀG: G has near-null modes that alternate from
+    ///   one particle row or column to the next, and without ε K they grow as
+    ///   the particles move (a lattice of still water goes unstable within
+    ///   0.3 s at ε = 0). The correction then leaves D u = ε K p / … instead
+    ///   of 0, and still removes energy: ‖u‖² falls by ‖G q‖² + 2ε qᵀK q.
+    ///
+    /// Negative pressures are kept (`clamp_negative` must be false): a clamp
+    /// would undo the projection. A has the wider stencil of neighbours of
+    /// neighbours (radius 2 r_e); a step costs several times one of
+    /// [`Projection::Approximate`] (reports/still_water.md).
+    ///
+    /// References: Cummins, S. J. & Rudman, M. (1999), J. Comput. Phys. 152,
+    /// 584–607 (exact and approximate projections for particle methods).
+    Exact {
+        /// ε, dimensionless, in (0, 1]. Default 0.05.
+        #[serde(default = "default_stabilisation")]
+        stabilisation: f64,
+    },
+}
+
+fn default_stabilisation() -> f64 {
+    0.05
+}
+
+impl Projection {
+    /// [`Projection::Exact`] with the default ε.
+    pub fn exact() -> Self {
+        Projection::Exact {
+            stabilisation: default_stabilisation(),
+        }
+    }
 }
 
 /// The preconditioner of the conjugate-gradient solver.
@@ -189,6 +255,14 @@ pub struct PpeSystem {
     stack: Vec<u32>,
     amg: crate::amg::Hierarchy,
     setup_time: std::time::Duration,
+    /// [`Projection::Exact`]: the wall particle of each dummy (or u32::MAX),
+    /// the rows and columns of Ĝ, and the rows of ĜᵀĜ.
+    owner: Vec<u32>,
+    g_rows: Vec<Vec<(u32, Vec2)>>,
+    g_cols: Vec<Vec<(u32, Vec2)>>,
+    known: Vec<Vec2>,
+    hydrostatic_offset: Vec<f64>,
+    rows: Vec<Vec<(u32, f64)>>,
 }
 
 /// Inputs of one assembly.
@@ -212,14 +286,20 @@ pub struct PpeInput<'a> {
     pub ops: &'a Operators,
     /// Density ρ, kg/m³.
     pub density: f64,
+    /// Gravity g, m/s², acting in −y (hydrostatic extrapolation to the
+    /// dummies in [`Projection::Exact`]).
+    pub gravity: f64,
     /// Time step Δt, s.
     pub dt: f64,
     /// The source term.
     pub source: SourceTerm,
     /// Relaxation factor of the density term, dimensionless (1 = SPEC §3 as written).
     pub relaxation: f64,
-    /// Artificial compressibility α, Pa⁻¹: adds −(ρ/Δt²) α p to the left side.
+    /// Artificial compressibility α, Pa⁻¹: adds −(ρ/Δt²) α p to the left side
+    /// ([`Projection::Approximate`] only).
     pub compressibility: f64,
+    /// Approximate (SPEC §3) or exact projection.
+    pub projection: Projection,
 }
 
 impl PpeSystem {
@@ -234,8 +314,21 @@ impl PpeSystem {
     }
 
     /// Assembles A and b from the particles (SPEC §3, step 3).
+    ///
+    /// With [`Projection::Exact`], the system of that projection instead
+    /// (its density term takes γ of [`SourceTerm::Mixed`], and γ = 1 with
+    /// [`SourceTerm::NumberDensity`], which [`crate::SolverConfig`] refuses).
     pub fn assemble(&mut self, inp: &PpeInput<'_>) {
+        if let Projection::Exact { stabilisation } = inp.projection {
+            let gamma = match inp.source {
+                SourceTerm::Mixed { gamma } => gamma,
+                SourceTerm::NumberDensity => 1.0,
+            };
+            return self.assemble_exact(inp, gamma, stabilisation);
+        }
         let n = inp.pos.len();
+        // Dummies carry no pressure here (SPEC §2).
+        self.owner.clear();
         let is_unknown = |i: usize| inp.kind[i].has_pressure() && !inp.surface[i];
         self.unknown_of.clear();
         self.unknown_of.resize(n, u32::MAX);
@@ -356,6 +449,226 @@ impl PpeSystem {
         self.pin_ungrounded_groups();
     }
 
+    /// Assembles A = ĜᵀĜ + ε K and b of [`Projection::Exact`], Ĝ = G n0 / d.
+    ///
+    /// Ĝ maps the unknown pressures to the gradients at the fluid particles:
+    /// row i holds r_ij w_ij / |r_ij|² for each neighbour j with pressure and
+    /// Σ_j r_ij w_ij / |r_ij|² (every neighbour) for i itself. A dummy's
+    /// entries go to its wall particle's column, and its offset ρ g Δy to the
+    /// known part Ĥ. The right-hand side is the divergence the correction
+    /// u′ = −(Δt/ρ) G p must have, times (ρ/Δt)(n0/d)², minus ĜᵀĤ, since
+    /// D u′ = (Δt/ρ) GᵀG p with D = −Gᵀ: −D u* + γ max(0, n^k − n0)/(n0 Δt).
+    /// The divergence of a wall particle includes that of its dummies.
+    fn assemble_exact(&mut self, inp: &PpeInput<'_>, gamma: f64, stabilisation: f64) {
+        let n = inp.pos.len();
+        let ops = inp.ops;
+        let (pos, nb, kind) = (inp.pos, inp.neighbours, inp.kind);
+        let re = ops.lattice.re_n;
+        // a_ij = r_ij w_ij / |r_ij|², None outside r_e and for coincident pairs.
+        let a = |i: usize, j: usize| -> Option<Vec2> {
+            let rij = pos[j] - pos[i];
+            let r2 = rij.norm_squared();
+            let w = ops.kernel.weight(r2.sqrt(), re);
+            (w > 0.0 && r2 > 0.0).then(|| rij * (w / r2))
+        };
+        // The wall particle whose pressure each dummy takes (nearest, lowest
+        // index on a tie).
+        self.owner.clear();
+        self.owner.resize(n, u32::MAX);
+        self.owner.par_iter_mut().enumerate().for_each(|(d, o)| {
+            if kind[d] != Kind::Dummy {
+                return;
+            }
+            let mut best = f64::INFINITY;
+            for &j in nb.of(d) {
+                let r2 = (pos[j as usize] - pos[d]).norm_squared();
+                if kind[j as usize] == Kind::Wall && r2 < best {
+                    best = r2;
+                    *o = j;
+                }
+            }
+        });
+        let owner = &self.owner;
+        // p_d = p_wall + h_d, h_d = ρ g (y_wall − y_d): the hydrostatic
+        // extrapolation, so that a hydrostatic field is one the gradient of
+        // the fluid next to the walls sees whole.
+        let (rho, g) = (inp.density, inp.gravity);
+        self.hydrostatic_offset.clear();
+        self.hydrostatic_offset.extend((0..n).map(|d| {
+            if owner[d] == u32::MAX {
+                0.0
+            } else {
+                rho * g * (pos[owner[d] as usize].y - pos[d].y)
+            }
+        }));
+        let hydro = &self.hydrostatic_offset;
+        let offset = |d: usize| hydro[d];
+        // The particle whose unknown p_j stands for: itself, a dummy's
+        // wall, or none (free surface, a dummy without a wall).
+        let column = |j: usize| match kind[j] {
+            Kind::Fluid | Kind::Wall => Some(j as u32),
+            Kind::Dummy => (owner[j] != u32::MAX).then_some(owner[j]),
+        };
+        // Rows of Ĝ by particle column: (column, vector), merged; and the
+        // known part Ĥ_i = Σ_d h_d a_id of each gradient.
+        self.g_rows.resize_with(n, Vec::new);
+        self.g_rows.truncate(n);
+        self.known.clear();
+        self.known.resize(n, Vec2::zeros());
+        self.g_rows
+            .par_iter_mut()
+            .zip(self.known.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (row, h))| {
+                row.clear();
+                if kind[i] != Kind::Fluid {
+                    return;
+                }
+                let mut own = Vec2::zeros();
+                for &j in nb.of(i) {
+                    let j = j as usize;
+                    if let Some(aij) = a(i, j) {
+                        own += aij;
+                        if let Some(c) = column(j) {
+                            row.push((c, aij));
+                            if kind[j] == Kind::Dummy {
+                                *h += aij * offset(j);
+                            }
+                        }
+                    }
+                }
+                if let Some(c) = column(i) {
+                    row.push((c, own));
+                }
+                merge_sorted(row, |x, y| *x += y);
+                // A zero entry (own = 0 on a symmetric neighbourhood) is no
+                // coupling; an isolated particle then has no column and keeps p = 0.
+                row.retain(|e| e.1 != Vec2::zeros());
+            });
+        // Unknowns: the columns that some gradient uses, in particle order.
+        self.unknown_of.clear();
+        self.unknown_of.resize(n, u32::MAX);
+        for row in &self.g_rows {
+            for &(c, _) in row {
+                self.unknown_of[c as usize] = 0;
+            }
+        }
+        self.particle_of.clear();
+        for k in 0..n {
+            if self.unknown_of[k] == 0 {
+                self.unknown_of[k] = self.particle_of.len() as u32;
+                self.particle_of.push(k as u32);
+            }
+        }
+        let m = self.particle_of.len();
+        // Columns of Ĝ: for each unknown, the fluid rows that use it, in
+        // ascending row order.
+        self.g_cols.resize_with(m, Vec::new);
+        self.g_cols.truncate(m);
+        self.g_cols.iter_mut().for_each(Vec::clear);
+        for (i, row) in self.g_rows.iter_mut().enumerate() {
+            for e in row.iter_mut() {
+                e.0 = self.unknown_of[e.0 as usize];
+                self.g_cols[e.0 as usize].push((i as u32, e.1));
+            }
+        }
+        // Row u of ĜᵀĜ: Σ over the rows i using u of g_iu · g_il.
+        let (g_rows, g_cols) = (&self.g_rows, &self.g_cols);
+        self.rows.resize_with(m, Vec::new);
+        self.rows.truncate(m);
+        // ε K, K the graph Laplacian of the Laplacian weights among the
+        // unknowns, scaled as ĜᵀĜ for smooth fields.
+        let stab = stabilisation * 2.0 * ops.lattice.n0 / (DIM * ops.lattice.lambda);
+        let unknown_of = &self.unknown_of;
+        let particle_of = &self.particle_of;
+        self.rows.par_iter_mut().enumerate().for_each(|(u, row)| {
+            row.clear();
+            for &(i, giu) in &g_cols[u] {
+                for &(l, gil) in &g_rows[i as usize] {
+                    row.push((l, giu.dot(&gil)));
+                }
+            }
+            if stab > 0.0 {
+                let k = particle_of[u] as usize;
+                let mut diag = 0.0;
+                for &v in nb.of(k) {
+                    let v = v as usize;
+                    if unknown_of[v] != u32::MAX {
+                        let w = ops.weight_lap((pos[v] - pos[k]).norm());
+                        if w > 0.0 {
+                            row.push((unknown_of[v], -stab * w));
+                            diag += stab * w;
+                        }
+                    }
+                }
+                row.push((u as u32, diag));
+            }
+            merge_sorted(row, |x, y| *x += y);
+        });
+        let a_mat = &mut self.matrix;
+        a_mat.row_ptr.clear();
+        a_mat.row_ptr.push(0);
+        a_mat.entries.clear();
+        for row in &self.rows {
+            a_mat.entries.extend_from_slice(row);
+            a_mat.row_ptr.push(a_mat.entries.len());
+        }
+        let lat = ops.lattice;
+        let dt = inp.dt;
+        let c = DIM / lat.n0;
+        let a_mat = &self.matrix;
+        self.diag.clear();
+        self.diag.extend((0..m).map(|u| {
+            a_mat
+                .row(u)
+                .iter()
+                .find(|e| e.0 as usize == u)
+                .map_or(0.0, |e| e.1)
+        }));
+        self.dirichlet.clear();
+        self.dirichlet.resize(m, 0.0);
+        // b_u = (ρ/Δt)(n0/d)² target_u − (ĜᵀĤ)_u.
+        let known = &self.known;
+        self.rhs.resize(m, 0.0);
+        self.rhs.par_iter_mut().enumerate().for_each(|(u, b)| {
+            *b = -g_cols[u]
+                .iter()
+                .map(|&(i, giu)| giu.dot(&known[i as usize]))
+                .sum::<f64>();
+        });
+        // −D u* of each particle, added to its column's unknown.
+        let compression = |n: f64| inp.relaxation * (n - lat.n0) / (lat.n0 * dt);
+        for (k, &kind_k) in kind.iter().enumerate() {
+            let Some(col) = column(k) else { continue };
+            let u = self.unknown_of[col as usize];
+            if u == u32::MAX {
+                continue;
+            }
+            let mut target = -divergence(k, inp.vel, pos, nb.of(k), ops);
+            // The density term at fluid particles only: a wall particle's
+            // number density is short wherever the fluid is, by design.
+            if col as usize == k && kind_k == Kind::Fluid {
+                target += gamma * compression(inp.start_number_density[k]).max(0.0);
+            }
+            self.rhs[u as usize] += (rho / dt) * target / (c * c);
+        }
+        // No pinning: a group with a free surface or a wall has no null space
+        // to remove, since a constant pressure then moves the particles whose
+        // neighbourhood is one-sided. (A sealed, perfectly regular box would
+        // leave GᵀG singular; CG then stops with an error.)
+        self.pinned.clear();
+    }
+
+    /// Gives every dummy particle the pressure of its wall particle plus
+    /// ρ g Δy (after a solve of [`Projection::Exact`]; no-op otherwise).
+    fn extend_to_dummies(&self, pressure: &mut [f64]) {
+        for (d, &o) in self.owner.iter().enumerate() {
+            if o != u32::MAX {
+                pressure[d] = pressure[o as usize] + self.hydrostatic_offset[d];
+            }
+        }
+    }
+
     /// Pins one particle of every group of unknowns that has no Dirichlet
     /// coupling, so that A stays positive definite.
     fn pin_ungrounded_groups(&mut self) {
@@ -459,6 +772,7 @@ impl PpeSystem {
         for (u, &i) in self.particle_of.iter().enumerate() {
             pressure[i as usize] = self.x[u];
         }
+        self.extend_to_dummies(pressure);
         Ok(info)
     }
 
@@ -683,6 +997,23 @@ pub fn divergence(i: usize, vel: &[Vec2], pos: &[Vec2], nbrs: &[u32], ops: &Oper
         }
     }
     s * DIM / ops.lattice.n0
+}
+
+/// Sorts `row` by column (stably) and folds entries of equal columns with
+/// `add`, in their original order: the same bits at any thread count.
+fn merge_sorted<T: Copy>(row: &mut Vec<(u32, T)>, add: impl Fn(&mut T, T)) {
+    row.sort_by_key(|e| e.0);
+    let mut w = 0;
+    for r in 0..row.len() {
+        if w > 0 && row[w - 1].0 == row[r].0 {
+            let v = row[r].1;
+            add(&mut row[w - 1].1, v);
+        } else {
+            row[w] = row[r];
+            w += 1;
+        }
+    }
+    row.truncate(w);
 }
 
 /// Marks every unknown connected to one on `stack` through nonzero

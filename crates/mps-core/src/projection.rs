@@ -5,9 +5,10 @@
 use crate::config::{ConfigError, SolverConfig, TimeStep};
 use crate::kernel::LatticeConstants;
 use crate::neighbours::NeighbourList;
+use crate::operators::GradientForm;
 use crate::operators::Operators;
 use crate::particles::{Kind, Particles};
-use crate::ppe::{PpeError, PpeInput, PpeSystem};
+use crate::ppe::{PpeError, PpeInput, PpeSystem, Projection};
 use crate::Vec2;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -353,14 +354,16 @@ impl Simulation {
         }
 
         // 4. PPE (SPEC §3 step 3).
+        let exact = matches!(cfg.ppe.projection, Projection::Exact { .. });
         {
             let p = &self.particles;
-            self.ppe.assemble(&PpeInput {
+            let input = PpeInput {
                 pos: &p.pos,
                 vel: &p.vel,
                 kind: &p.kind,
                 surface: &p.surface,
                 number_density: &p.number_density,
+                gravity: cfg.gravity,
                 start_number_density: &self.start_number_density,
                 neighbours: &self.neighbours,
                 ops: &self.ops,
@@ -369,7 +372,9 @@ impl Simulation {
                 source: cfg.ppe.source,
                 relaxation: cfg.ppe.relaxation,
                 compressibility: cfg.ppe.compressibility,
-            });
+                projection: cfg.ppe.projection,
+            };
+            self.ppe.assemble(&input);
         }
         timing.ppe_assembly += t.elapsed();
         let t = Instant::now();
@@ -393,13 +398,18 @@ impl Simulation {
             let nb = &self.neighbours;
             let p = &mut self.particles;
             let (pos, pressure, kind) = (&p.pos, &p.pressure, &p.kind);
-            let form = cfg.gradient;
-            let corrected = cfg.gradient_correction;
+            let (form, corrected) = if exact {
+                (GradientForm::Symmetric, false)
+            } else {
+                (cfg.gradient, cfg.gradient_correction)
+            };
             let scale = -dt / cfg.density;
             self.scratch.par_iter_mut().enumerate().for_each(|(i, du)| {
                 *du = if kind[i] == Kind::Fluid {
-                    // Dummies carry no pressure (SPEC §2): they take no part.
-                    let value = |j: usize| kind[j].has_pressure().then(|| pressure[j]);
+                    // Dummies carry no pressure (SPEC §2): they take no part,
+                    // except in the exact projection's G = −Dᵀ, where they
+                    // are neighbours with p = 0 as in the divergence.
+                    let value = |j: usize| (exact || kind[j].has_pressure()).then(|| pressure[j]);
                     ops.gradient(i, pos, nb.of(i), form, corrected, value) * scale
                 } else {
                     Vec2::zeros()

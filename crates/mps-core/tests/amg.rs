@@ -5,7 +5,7 @@
 //! one and two threads.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{PpeInput, Preconditioner, SourceTerm};
+use mps_core::ppe::{PpeInput, Preconditioner, Projection, SourceTerm};
 use mps_core::{
     Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators, Particles, PpeSystem,
     Radii, Simulation, SolverConfig, Vec2,
@@ -48,6 +48,7 @@ fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, PpeSystem
         kind: &p.kind,
         surface: &p.surface,
         number_density: &p.number_density,
+        gravity: 9.81,
         start_number_density: &p.number_density,
         neighbours: &nb,
         ops: &ops,
@@ -56,6 +57,7 @@ fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, PpeSystem
         source: SourceTerm::NumberDensity,
         relaxation: 1.0,
         compressibility: 0.0,
+        projection: Projection::Approximate,
     });
     (p, sys)
 }

@@ -316,3 +316,43 @@ fn corrected_gradient_is_exact_at_a_free_surface() {
     );
     assert!((corrected - exact).norm() < 1e-9 * exact.norm());
 }
+
+/// The exact projection rests on G = −Dᵀ: Σ_i p_i (D u)_i = −Σ_i u_i·(G p)_i
+/// for any p and u, with D the divergence of SPEC §2 and G the symmetric
+/// gradient, on any cloud (here a perturbed lattice with its edges, where
+/// the neighbourhoods are one-sided). Equal up to round-off.
+#[test]
+fn symmetric_gradient_is_the_negative_adjoint_of_the_divergence() {
+    let l0 = 0.02;
+    let (mut pos, _) = lattice(8, l0);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for r in pos.iter_mut() {
+        *r += Vec2::new(rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2)) * l0;
+    }
+    let p: Vec<f64> = pos.iter().map(|_| rng.random_range(-1.0..1.0)).collect();
+    let u: Vec<Vec2> = pos
+        .iter()
+        .map(|_| Vec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)))
+        .collect();
+    for kernel in KERNELS {
+        let ops = ops_for(kernel, l0, Radii::default());
+        let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
+        nb.build(&pos);
+        let (mut pd, mut ug, mut scale) = (0.0, 0.0, 0.0);
+        for i in 0..pos.len() {
+            let d = mps_core::ppe::divergence(i, &u, &pos, nb.of(i), &ops);
+            let g = ops.gradient(i, &pos, nb.of(i), GradientForm::Symmetric, false, |j| {
+                Some(p[j])
+            });
+            pd += p[i] * d;
+            ug += u[i].dot(&g);
+            scale += (p[i] * d).abs() + u[i].dot(&g).abs();
+        }
+        println!("{kernel:?}: Σ p D u = {pd:.6e}, −Σ u·G p = {:.6e}", -ug);
+        assert!(
+            (pd + ug).abs() < 1e-12 * scale,
+            "{kernel:?}: Σ p D u = {pd:e} but −Σ u·G p = {:e}",
+            -ug
+        );
+    }
+}

@@ -2,7 +2,7 @@
 //! against the Laplacian applied directly. Plus the droplet case.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{PpeInput, SourceTerm};
+use mps_core::ppe::{PpeInput, Projection, SourceTerm};
 use mps_core::{
     Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators, Particles, PpeSystem,
     Radii, Vec2,
@@ -51,6 +51,7 @@ fn assemble(s: &Setup, dt: f64) -> PpeSystem {
         kind: &s.p.kind,
         surface: &s.p.surface,
         number_density: &s.p.number_density,
+        gravity: 9.81,
         start_number_density: &s.p.number_density,
         neighbours: &s.nb,
         ops: &s.ops,
@@ -59,6 +60,7 @@ fn assemble(s: &Setup, dt: f64) -> PpeSystem {
         source: SourceTerm::NumberDensity,
         relaxation: 1.0,
         compressibility: 0.0,
+        projection: Projection::Approximate,
     });
     sys
 }
@@ -264,4 +266,82 @@ fn a_neighbour_at_the_edge_of_the_kernel_does_not_corrupt_the_matrix() {
             "row {u} has an empty slot: {row:?}"
         );
     }
+}
+
+/// Projection::Exact on a jittered tank with a random u* (and no gravity, so
+/// that nothing but the projection acts): the corrected velocity
+/// u = u* − (Δt/ρ) G p never has more kinetic energy than u*, and the part
+/// of the divergence D u* at the fluid particles that is left is the
+/// stabilisation's: it vanishes with ε. Measured rms D u / rms D u*:
+/// 1.7e-5 at ε = 1e-6, 1.4e-2 at 1e-3, 0.27 at the default 0.05 (a random
+/// field is mostly rough, where ε K outweighs GᵀG).
+#[test]
+fn exact_projection_removes_the_divergence_and_never_adds_energy() {
+    let mut s = tank(0.02, 0.1, Kernel::QuarticSpline);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for i in 0..s.p.len() {
+        if s.p.kind[i] == Kind::Fluid {
+            s.p.vel[i] = Vec2::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1));
+        }
+    }
+    let (rho, dt) = (1000.0, 1e-3);
+    let fluid: Vec<usize> = s.p.fluid_indices().collect();
+    let energy = |v: &[Vec2]| fluid.iter().map(|&i| v[i].norm_squared()).sum::<f64>();
+    let rms_div = |v: &[Vec2]| {
+        let d2: f64 = fluid
+            .iter()
+            .map(|&i| mps_core::ppe::divergence(i, v, &s.p.pos, s.nb.of(i), &s.ops).powi(2))
+            .sum();
+        (d2 / fluid.len() as f64).sqrt()
+    };
+    let (e0, d0) = (energy(&s.p.vel), rms_div(&s.p.vel));
+    let mut left = Vec::new();
+    for eps in [1e-6, 1e-3, 0.05] {
+        let mut sys = PpeSystem::new();
+        sys.assemble(&PpeInput {
+            pos: &s.p.pos,
+            vel: &s.p.vel,
+            kind: &s.p.kind,
+            surface: &s.p.surface,
+            number_density: &s.p.number_density,
+            start_number_density: &s.p.number_density,
+            neighbours: &s.nb,
+            ops: &s.ops,
+            density: rho,
+            gravity: 0.0,
+            dt,
+            source: SourceTerm::Mixed { gamma: 0.0 },
+            relaxation: 1.0,
+            compressibility: 0.0,
+            projection: Projection::Exact { stabilisation: eps },
+        });
+        let mut p = vec![0.0; s.p.len()];
+        sys.solve(&SOLVERS[0], &mut p)
+            .expect("the exact projection solves");
+        let mut u = s.p.vel.clone();
+        for &i in &fluid {
+            let g = s.ops.gradient(
+                i,
+                &s.p.pos,
+                s.nb.of(i),
+                mps_core::GradientForm::Symmetric,
+                false,
+                |j| Some(p[j]),
+            );
+            u[i] -= g * (dt / rho);
+        }
+        let (e1, d1) = (energy(&u), rms_div(&u));
+        println!(
+            "exact projection, ε = {eps}: |u|² / |u*|² = {:.4}, rms D u / rms D u* = {:.2e} ({} unknowns)",
+            e1 / e0,
+            d1 / d0,
+            sys.unknowns()
+        );
+        assert!(e1 <= e0, "ε = {eps}: kinetic energy grew {e0:e} → {e1:e}");
+        left.push((eps, d1 / d0));
+    }
+    for &(eps, r) in &left[..2] {
+        assert!(r < 20.0 * eps, "ε = {eps}: {r:.2e} of the divergence left");
+    }
+    assert!(left.windows(2).all(|w| w[0].1 < w[1].1));
 }

@@ -3,7 +3,9 @@
 //! kinetic energy of the spurious currents.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::{Bounds, Kind, Simulation, SolverConfig, SourceTerm, StepRecord, TankWalls};
+use mps_core::{
+    Bounds, Kind, Projection, Simulation, SolverConfig, SourceTerm, StepRecord, TankWalls,
+};
 
 const WIDTH: f64 = 1.0;
 const DEPTH: f64 = 0.5;
@@ -28,9 +30,17 @@ fn config(l0: f64) -> SolverConfig {
     cfg
 }
 
-fn run(per_depth: f64, end: f64, settle: f64) -> Outcome {
+/// [`config`] with the exact projection (default ε, mixed source γ = 0.2).
+fn config_exact(l0: f64) -> SolverConfig {
+    let mut cfg = config(l0);
+    cfg.ppe.projection = Projection::exact();
+    cfg.ppe.clamp_negative = false;
+    cfg
+}
+
+fn run(per_depth: f64, end: f64, settle: f64, make: fn(f64) -> SolverConfig) -> Outcome {
     let l0 = DEPTH / per_depth;
-    let cfg = config(l0);
+    let cfg = make(l0);
     let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
     let p = still_water_tank(WIDTH, DEPTH, 0.7, l0, layers);
     let bottom: Vec<usize> = (0..p.len())
@@ -96,7 +106,7 @@ fn mean_over(series: &[(f64, f64)], a: f64, b: f64) -> f64 {
 
 #[test]
 fn still_water_is_hydrostatic_and_keeps_its_particles() {
-    let o = run(20.0, 2.0, 1.0);
+    let o = run(20.0, 2.0, 1.0, config);
     let last = o.records.last().unwrap();
     println!(
         "still water h/l0 = 20: bottom pressure / ρgh = {:.4} (mean over t ∈ [1, 2] s), max surface rise {:.2} l0, \
@@ -130,48 +140,116 @@ fn still_water_is_hydrostatic_and_keeps_its_particles() {
     );
 }
 
-/// Issue 2 asks that the kinetic energy of still water decays. It does not
-/// yet: spurious currents start at the corners where the free surface meets
-/// the side walls and grow (see the closing note of issue 2). This test is
-/// the check that will pass once that is fixed; it is not run by default so
-/// that CI stays green, and it is reported, not hidden.
+/// Issue 2 asks that the kinetic energy of still water decays. With the
+/// approximate projection of SPEC §3 it does not: the top rows of the
+/// lattice are not held up (the one-step test below) and the energy grows
+/// (the closing note of issue 2: 1.01 → 1.22 J/m). This is the check that
+/// would pass once that is fixed; it is not run by default so that CI stays
+/// green, and it is reported, not hidden.
 #[test]
-#[ignore = "known defect: still-water kinetic energy grows (issue 2 note)"]
-fn still_water_kinetic_energy_decays() {
-    let o = run(20.0, 2.0, 1.0);
+#[ignore = "known defect: still-water kinetic energy grows with the approximate projection (issue 2 note)"]
+fn still_water_kinetic_energy_decays_with_the_approximate_projection() {
+    let o = run(20.0, 2.0, 1.0, config);
     let k1 = mean_over(&o.kinetic, 1.0, 1.5);
     let k2 = mean_over(&o.kinetic, 1.5, 2.0);
     assert!(k2 < k1, "kinetic energy grew from {k1:.3e} to {k2:.3e} J/m");
 }
 
+/// The same tank with the exact projection (ppe::Projection::Exact): the
+/// kinetic energy decays, and the hydrostatic, no-loss and flat-surface
+/// checks of the approximate test hold too.
+#[test]
+fn still_water_kinetic_energy_decays_with_the_exact_projection() {
+    let o = run(20.0, 2.0, 1.0, config_exact);
+    let last = o.records.last().unwrap();
+    let k1 = mean_over(&o.kinetic, 1.0, 1.5);
+    let k2 = mean_over(&o.kinetic, 1.5, 2.0);
+    println!(
+        "exact projection, h/l0 = 20: kinetic energy (J/m) mean {k1:.3e} over [1, 1.5) s, \
+         {k2:.3e} over [1.5, 2) s; bottom pressure / ρgh = {:.4}; max surface rise {:.2} l0; \
+         {} fluid particles; mean PPE iterations {:.1}",
+        o.bottom_pressure_ratio,
+        o.max_surface_dev,
+        last.fluid,
+        o.records
+            .iter()
+            .map(|r| r.ppe_iterations as f64)
+            .sum::<f64>()
+            / o.records.len() as f64
+    );
+    assert!(k2 < k1, "kinetic energy grew from {k1:.3e} to {k2:.3e} J/m");
+    assert!(
+        (o.bottom_pressure_ratio - 1.0).abs() < 0.05,
+        "bottom pressure ratio {}",
+        o.bottom_pressure_ratio
+    );
+    assert_eq!(last.fluid, 780, "no particle may be lost");
+    assert_eq!(o.crossings, 0, "fluid particles on or behind a wall row");
+    assert!(
+        o.max_surface_dev < 1.0,
+        "surface rose {} l0",
+        o.max_surface_dev
+    );
+}
+
+/// A lattice of still water at rest, one step: the spurious acceleration
+/// |u|/Δt, rms over the fluid. With the approximate projection the top rows
+/// fall (their p = 0 neighbours and the one-sided gradient hold them up at
+/// about half of g); with the exact one what is left is the stabilisation
+/// ε K acting on the hydrostatic field at the surface and the walls.
+/// Measured: 2.79 m/s² (0.28 g) and 0.49 m/s² (0.05 g).
+#[test]
+fn a_lattice_of_still_water_is_held_up_by_the_exact_projection() {
+    let rms_acceleration = |make: fn(f64) -> SolverConfig| {
+        let l0 = DEPTH / 20.0;
+        let cfg = make(l0);
+        let p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
+        let mut sim = Simulation::new(p, cfg).unwrap();
+        let rec = sim.step().unwrap();
+        let pp = &sim.particles;
+        let n = pp.fluid_indices().count() as f64;
+        let s: f64 = pp.fluid_indices().map(|i| pp.vel[i].norm_squared()).sum();
+        (s / n).sqrt() / rec.dt
+    };
+    let approximate = rms_acceleration(config);
+    let exact = rms_acceleration(config_exact);
+    println!(
+        "one step from rest: rms spurious acceleration {approximate:.3} m/s² (approximate), \
+         {exact:.3} m/s² (exact)"
+    );
+    assert!(exact < 0.1 * 9.81, "exact projection: {exact} m/s²");
+}
+
 #[test]
 fn results_are_identical_at_one_and_two_threads() {
-    let run_with = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let l0 = DEPTH / 10.0;
-            let cfg = config(l0);
-            let p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
-            let mut sim = Simulation::new(p, cfg).unwrap();
-            for _ in 0..100 {
-                sim.step().unwrap();
-            }
-            sim.particles
-        })
-    };
-    let (a, b) = (run_with(1), run_with(2));
-    let bits = |v: &[mps_core::Vec2]| {
-        v.iter()
-            .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(bits(&a.pos), bits(&b.pos));
-    assert_eq!(bits(&a.vel), bits(&b.vel));
-    assert_eq!(
-        a.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
-        b.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
-    );
+    for make in [config, config_exact] {
+        let run_with = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let l0 = DEPTH / 10.0;
+                let cfg = make(l0);
+                let p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
+                let mut sim = Simulation::new(p, cfg).unwrap();
+                for _ in 0..100 {
+                    sim.step().unwrap();
+                }
+                sim.particles
+            })
+        };
+        let (a, b) = (run_with(1), run_with(2));
+        let bits = |v: &[mps_core::Vec2]| {
+            v.iter()
+                .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&a.pos), bits(&b.pos));
+        assert_eq!(bits(&a.vel), bits(&b.vel));
+        assert_eq!(
+            a.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
+            b.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
+        );
+    }
 }

@@ -32,23 +32,33 @@ pub struct StillFigures {
     pub profile: Vec<(f64, f64)>,
 }
 
-/// The PPE sources compared: (label, override or none).
-pub const SOURCES: [(&str, Option<&str>); 2] = [
-    ("SPEC §3 number-density source (default)", None),
+/// The PPE variants compared: (label, headline tag, scene overrides).
+pub const VARIANTS: [(&str, &str, &[&str]); 3] = [
+    ("SPEC §3 number-density source (default)", "default", &[]),
     (
         "mixed source, γ = 0.2",
-        Some("numerics.ppe.source={kind=\"mixed\",gamma=0.2}"),
+        "mixed",
+        &["numerics.ppe.source={kind=\"mixed\",gamma=0.2}"],
+    ),
+    (
+        "exact projection, mixed source γ = 0.2",
+        "exact",
+        &[
+            "numerics.ppe.source={kind=\"mixed\",gamma=0.2}",
+            "numerics.ppe.projection={kind=\"exact\"}",
+            "numerics.ppe.clamp_negative=false",
+        ],
     ),
 ];
 
-/// Runs still water at h/l0 = `per_depth` to `end` s with an optional override.
-pub fn still_water(per_depth: f64, end: f64, extra: Option<&str>) -> anyhow::Result<StillFigures> {
+/// Runs still water at h/l0 = `per_depth` to `end` s with scene overrides `extra`.
+pub fn still_water(per_depth: f64, end: f64, extra: &[&str]) -> anyhow::Result<StillFigures> {
     let spacing = 0.5 / per_depth;
     let mut ov = vec![
         format!("numerics.particle_spacing={spacing}"),
         format!("numerics.end_time={end}"),
     ];
-    ov.extend(extra.map(str::to_string));
+    ov.extend(extra.iter().map(|e| e.to_string()));
     let scene = Scene::from_toml_str_with(scenes::STILL, &ov, None)?;
     let depth = scene.fluid.depth;
     let width = scene.domain.width;
@@ -126,23 +136,28 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "**Compared:** pressure against depth with the hydrostatic ρ g z; the bottom pressure (mean over the bed's wall \
          particles in the middle half of the tank) against ρ g h, averaged over the second half of the run; its noise \
          (standard deviation over that window, relative to ρ g h), which is what users of particle codes complain about \
-         most; and the kinetic energy of the spurious currents, which should decay in still water. Two PPE source \
-         terms are compared: SPEC §3's number-density source (the solver's and the scenes' default) and the mixed \
-         source of Tanaka & Masunaga (2010) with γ = 0.2.\n\n\
+         most; and the kinetic energy of the spurious currents, which should decay in still water. Three PPE variants \
+         are compared: SPEC §3's number-density source (the solver's and the scenes' default), the mixed source of \
+         Tanaka & Masunaga (2010) with γ = 0.2, and the exact projection (`numerics.ppe.projection = {{ kind = \
+         \"exact\" }}`, ε = 0.05) with that mixed source.\n\n\
          **Settings:** tank 1.0 m, h = 0.5 m, h/l0 = {per_depth}, end time {end} s, inviscid (ν = 0), quartic spline \
          r_e = 3.1 l0, Courant 0.1 (Δt_max from sqrt(g h)), collision 0.5 l0.\n\n"
     ));
     let mut figures = Vec::new();
-    for (name, extra) in SOURCES {
+    for (name, _, extra) in VARIANTS {
         (suite.log)(&format!(
             "[{}] still water h/l0 = {per_depth}, {end} s, {name}",
             suite.profile.name
         ));
         figures.push((name, still_water(per_depth, end, extra)?));
     }
-    let mut t = Table::new(&["figure", SOURCES[0].0, SOURCES[1].0]);
+    let mut header = vec!["figure"];
+    header.extend(VARIANTS.iter().map(|v| v.0));
+    let mut t = Table::new(&header);
     let row = |t: &mut Table, name: &str, f: &dyn Fn(&StillFigures) -> String| {
-        t.row(&[name.to_string(), f(&figures[0].1), f(&figures[1].1)]);
+        let mut cells = vec![name.to_string()];
+        cells.extend(figures.iter().map(|x| f(&x.1)));
+        t.row(&cells);
     };
     row(
         &mut t,
@@ -179,18 +194,32 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
     });
     page.push_str(&t.render());
     page.push_str(
-        "\n**Kinetic energy:** the spurious currents live in the top rows of particles. Free-surface particles get only \
-         half of the support of a full neighbourhood from the MPS gradient (measured in the test \
-         `corrected_gradient_is_exact_at_a_free_surface`), so the top row sinks 0.2–0.35 l0 and loses particles to the \
-         second row (after 4 s at h/l0 = 20: 24–36 of its 39 particles left, the second row holding 45–56), and \
-         second-row particles flagged as surface give the rows below a pressure 40–60 % under hydrostatic. Measured \
-         on 4 s runs (issue 2 note): the energy grows with the length of the free surface (twice as wide a tank, \
-         1.7 times the energy), does not change when Δt is halved, and keeps growing with each variant tried — \
-         β = 0.9, r_e = 2.1 l0, the corrected gradient, a minimum pressure over interior neighbours only, Fickian \
-         particle shifting, collision at 0.8 l0, ν_t up to 0.01 m²/s with the mixed source. This is a known weakness \
-         of standard MPS at the free surface; it is reported here, not tuned away. The mixed source damps it but also \
-         slows the solitary wave's crest and lowers the run-up (speed–accuracy page), so the scenes keep SPEC §3's \
-         source.\n\n",
+        "\n**Kinetic energy, approximate projection (SPEC §3):** the spurious currents live in the top rows of \
+         particles. Free-surface particles get only about half of the support of a full neighbourhood from the MPS \
+         gradient, and the second row is flagged as surface too (n = 0.947 n0 < β n0 with the quartic spline at \
+         r_e = 3.1 l0), so a lattice at rest is not at rest: in its first step the top rows fall, an rms spurious \
+         acceleration of 2.8 m/s² over the fluid (test `a_lattice_of_still_water_is_held_up_by_the_exact_projection`). \
+         The top row then sinks 0.2–0.35 l0 and loses particles to the second row, and particles that cross the \
+         surface threshold switch between p = 0 and a solved pressure. Measured on 4 s runs (issue 2 note): the \
+         energy grows with the length of the free surface, does not change when Δt is halved, and keeps growing \
+         with each variant tried — β = 0.9, r_e = 2.1 l0, the corrected gradient, Fickian particle shifting, \
+         collision at 0.8 l0, ν_t up to 0.01 m²/s with the mixed source.\n\n\
+         **Exact projection:** the PPE is GᵀG p = b with G = −Dᵀ the symmetric gradient, the adjoint of the MPS \
+         divergence, so the correction is an orthogonal projection and never adds kinetic energy (tests \
+         `symmetric_gradient_is_the_negative_adjoint_of_the_divergence`, \
+         `exact_projection_removes_the_divergence_and_never_adds_energy`). No particle is flagged as surface: in G a \
+         missing neighbour acts as one at −p_i, which puts p = 0 half a spacing above the top row. So the pressure \
+         here is hydrostatic from h + l0/2 (2.5 % above ρ g h at the bed's wall row at h/l0 = 20), and a lattice at \
+         rest starts with 0.49 m/s² of spurious acceleration instead of 2.8, left by the stabilisation ε K that \
+         keeps the alternating null modes of G from growing. Its costs, measured on other scenes with the same \
+         settings (`mps run crates/mps-cases/scenes/runup_wall.toml --set 'numerics.ppe.source={kind=\"mixed\",\
+         gamma=0.2}' --set 'numerics.ppe.projection={kind=\"exact\"}' --set numerics.ppe.clamp_negative=false`): \
+         it is dissipative where the particles move. The solitary wave (H/h = 0.3) loses 14 % of its initial \
+         kinetic energy in the first step (the initial velocity field is not discretely divergence-free) and about \
+         a fifth of the rest over the next 1.8 s, and its run-up is 0.43 h against 0.62 h with the default (the \
+         laboratory value is near 0.65 h); ε = 0.01 or γ = 0.02 lose as much. A step costs 4× (run-up) to 7× \
+         (dam break) one of the approximate projection. So it is an option for still and slow water, not the \
+         default.\n\n",
     );
     let f = &figures[0].1;
     plot::line_chart(
@@ -209,11 +238,11 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "Still water: bottom pressure",
         "t (s)",
         "p_bottom / (ρ g h)",
-        &[
-            Series::line(figures[0].0, figures[0].1.history.clone()),
-            Series::line(figures[1].0, figures[1].1.history.clone()),
-            Series::line("ρ g h", vec![(0.0, 1.0), (end, 1.0)]),
-        ],
+        &figures
+            .iter()
+            .map(|(name, f)| Series::line(*name, f.history.clone()))
+            .chain([Series::line("ρ g h", vec![(0.0, 1.0), (end, 1.0)])])
+            .collect::<Vec<_>>(),
         Axes::linear(),
     )?;
     plot::line_chart(
@@ -221,17 +250,17 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "Still water: kinetic energy of the spurious currents",
         "t (s)",
         "kinetic energy (J/m)",
-        &[
-            Series::line(figures[0].0, figures[0].1.kinetic.clone()),
-            Series::line(figures[1].0, figures[1].1.kinetic.clone()),
-        ],
+        &figures
+            .iter()
+            .map(|(name, f)| Series::line(*name, f.kinetic.clone()))
+            .collect::<Vec<_>>(),
         Axes::linear(),
     )?;
     page.push_str("![pressure against depth](still_water_profile.png)\n\n![bottom pressure](still_water_history.png)\n\n![kinetic energy](still_water_energy.png)\n");
     crate::report::write_page(&suite.page("still_water.md"), &page)?;
     let mut lines = Vec::new();
     for (k, (name, f)) in figures.iter().enumerate() {
-        let tag = ["default", "mixed"][k];
+        let tag = VARIANTS[k].1;
         h.num(
             &format!("still.{tag}.bottom_pressure_ratio"),
             f.bottom_ratio,
