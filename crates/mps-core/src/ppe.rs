@@ -56,33 +56,46 @@ pub enum Projection {
     /// (reports/still_water.md).
     #[default]
     Approximate,
-    /// The divergence D of SPEC §2 and its negative adjoint G = −Dᵀ (the
-    /// symmetric gradient, [`crate::GradientForm::Symmetric`], used in the
-    /// correction instead of the configured form): the PPE is GᵀG p = b for
-    /// every fluid particle and every wall particle within reach of the
-    /// fluid, and the correction is the least-squares (orthogonal) projection
-    /// of u* in the particle-mass inner product, which never adds kinetic
-    /// energy.
+    /// The divergence D of SPEC §2, corrected to be exact for linear
+    /// velocity fields, and its negative adjoint G = −Dᵀ:
     ///
-    /// - Free surface: no particle is flagged. In G a missing neighbour acts
+    /// ```text
+    ///   (D u)_i = (d/n0) Σ_j (u_j − u_i)·M_i⁻¹ a_ij,   a_ij = r_ij w_ij / |r_ij|²
+    ///   (G p)_i = (d/n0) Σ_j (p_i M_i⁻¹ + p_j M_j⁻¹) a_ij
+    /// ```
+    ///
+    /// M_i = (d/n0) Σ_j a_ij r_ijᵀ the moment matrix of a fluid particle (the
+    /// identity on the full lattice, where this is the plain divergence and
+    /// [`crate::GradientForm::Symmetric`]; the identity for walls and dummies
+    /// and where M_i is nearly singular). The PPE is GᵀG p = b for every
+    /// fluid particle and every wall particle within reach of the fluid, G is
+    /// the correction, and the correction is then the least-squares
+    /// (orthogonal) projection of u* in the particle-mass inner product, which
+    /// never adds kinetic energy. Without M_i⁻¹, D of a divergence-free linear
+    /// field is not zero on the one-sided neighbourhood of the free surface,
+    /// and the projection takes energy out of a moving wave at every step.
+    ///
+    /// - Free surface: no fluid particle is flagged. In G a missing neighbour acts
     ///   as one with p_j = −p_i, so p = 0 holds half a spacing beyond the
     ///   outermost particles, where the surface is.
-    /// - Walls: D u = 0 at a wall particle keeps the fluid out; each dummy
-    ///   takes the pressure of its nearest wall particle plus ρ g Δy, so a
-    ///   hydrostatic field is whole next to the walls.
+    /// - Walls: D u = 0 at a wet wall particle (n* ≥ β n0) keeps the fluid
+    ///   out; each of its dummies takes its pressure plus ρ g Δy, so a
+    ///   hydrostatic field is whole next to the walls. Dry wall particles
+    ///   (above or at the waterline) and their dummies have p = 0.
     /// - Source: the divergence of u*, and γ ρ max(0, n^k − n0)/(n0 Δt²) of
     ///   [`SourceTerm::Mixed`] at the fluid particles, which pushes
     ///   compressed particles apart but never pulls the surface in.
     /// - `stabilisation` ε adds ε K, K the graph Laplacian of the Laplacian
     ///   weights, scaled as GᵀG: G has near-null modes that alternate from
     ///   one particle row or column to the next, and without ε K they grow as
-    ///   the particles move (a lattice of still water goes unstable within
-    ///   0.3 s at ε = 0). The correction then leaves D u = ε K p / … instead
-    ///   of 0, and still removes energy: ‖u‖² falls by ‖G q‖² + 2ε qᵀK q.
+    ///   the particles move (in still water, from round-off to 0.5 J/m
+    ///   within 0.4 s). The correction then leaves a divergence of order
+    ///   ε K p instead of 0 (tests/ppe.rs measures it), and still removes
+    ///   energy: with q = (Δt/ρ) p, ‖u‖² falls by ‖G q‖² + 2 qᵀ(ε K) q.
     ///
     /// Negative pressures are kept (`clamp_negative` must be false): a clamp
     /// would undo the projection. A has the wider stencil of neighbours of
-    /// neighbours (radius 2 r_e); a step costs several times one of
+    /// neighbours (radius 2 r_e); a step costs 3.5–5.4 times one of
     /// [`Projection::Approximate`] (reports/still_water.md).
     ///
     /// References: Cummins, S. J. & Rudman, M. (1999), J. Comput. Phys. 152,
@@ -262,6 +275,8 @@ pub struct PpeSystem {
     g_cols: Vec<Vec<(u32, Vec2)>>,
     known: Vec<Vec2>,
     hydrostatic_offset: Vec<f64>,
+    minv: Vec<nalgebra::Matrix2<f64>>,
+    gradient_scale: f64,
     rows: Vec<Vec<(u32, f64)>>,
 }
 
@@ -452,8 +467,8 @@ impl PpeSystem {
     /// Assembles A = ĜᵀĜ + ε K and b of [`Projection::Exact`], Ĝ = G n0 / d.
     ///
     /// Ĝ maps the unknown pressures to the gradients at the fluid particles:
-    /// row i holds r_ij w_ij / |r_ij|² for each neighbour j with pressure and
-    /// Σ_j r_ij w_ij / |r_ij|² (every neighbour) for i itself. A dummy's
+    /// row i holds M_j⁻¹ a_ij for each neighbour j with pressure and
+    /// M_i⁻¹ Σ_j a_ij (every neighbour) for i itself. A dummy's
     /// entries go to its wall particle's column, and its offset ρ g Δy to the
     /// known part Ĥ. The right-hand side is the divergence the correction
     /// u′ = −(Δt/ρ) G p must have, times (ρ/Δt)(n0/d)², minus ĜᵀĤ, since
@@ -487,6 +502,10 @@ impl PpeSystem {
                     *o = j;
                 }
             }
+            // A dry wall particle has p = 0, and so have its dummies.
+            if *o != u32::MAX && inp.surface[*o as usize] {
+                *o = u32::MAX;
+            }
         });
         let owner = &self.owner;
         // p_d = p_wall + h_d, h_d = ρ g (y_wall − y_d): the hydrostatic
@@ -506,9 +525,38 @@ impl PpeSystem {
         // The particle whose unknown p_j stands for: itself, a dummy's
         // wall, or none (free surface, a dummy without a wall).
         let column = |j: usize| match kind[j] {
-            Kind::Fluid | Kind::Wall => Some(j as u32),
+            Kind::Fluid => Some(j as u32),
+            // A wall particle short of number density (n* < β n0: above the
+            // waterline or at it) is dry: p = 0 there, as in the approximate
+            // projection. As a node, its D u = 0 would also stop the fluid
+            // from sliding up along the wall.
+            Kind::Wall => (!inp.surface[j]).then_some(j as u32),
             Kind::Dummy => (owner[j] != u32::MAX).then_some(owner[j]),
         };
+        // M_i⁻¹ of each fluid particle (identity elsewhere, or where M_i is
+        // nearly singular): the correction that makes D exact for linear
+        // velocity fields on a one-sided neighbourhood.
+        self.minv.clear();
+        self.minv.resize(n, nalgebra::Matrix2::identity());
+        self.minv.par_iter_mut().enumerate().for_each(|(i, mi)| {
+            if kind[i] != Kind::Fluid {
+                return;
+            }
+            let mut m = nalgebra::Matrix2::<f64>::zeros();
+            for &j in nb.of(i) {
+                let j = j as usize;
+                if let Some(aij) = a(i, j) {
+                    m += aij * (pos[j] - pos[i]).transpose();
+                }
+            }
+            let m = m * (DIM / ops.lattice.n0);
+            if m.determinant() > crate::operators::CORRECTION_MIN_DET {
+                if let Some(inv) = m.try_inverse() {
+                    *mi = inv;
+                }
+            }
+        });
+        let minv = &self.minv;
         // Rows of Ĝ by particle column: (column, vector), merged; and the
         // known part Ĥ_i = Σ_d h_d a_id of each gradient.
         self.g_rows.resize_with(n, Vec::new);
@@ -530,15 +578,16 @@ impl PpeSystem {
                     if let Some(aij) = a(i, j) {
                         own += aij;
                         if let Some(c) = column(j) {
-                            row.push((c, aij));
+                            let gij = minv[j] * aij;
+                            row.push((c, gij));
                             if kind[j] == Kind::Dummy {
-                                *h += aij * offset(j);
+                                *h += gij * offset(j);
                             }
                         }
                     }
                 }
                 if let Some(c) = column(i) {
-                    row.push((c, own));
+                    row.push((c, minv[i] * own));
                 }
                 merge_sorted(row, |x, y| *x += y);
                 // A zero entry (own = 0 on a symmetric neighbourhood) is no
@@ -616,6 +665,7 @@ impl PpeSystem {
         let lat = ops.lattice;
         let dt = inp.dt;
         let c = DIM / lat.n0;
+        self.gradient_scale = c;
         let a_mat = &self.matrix;
         self.diag.clear();
         self.diag.extend((0..m).map(|u| {
@@ -644,7 +694,13 @@ impl PpeSystem {
             if u == u32::MAX {
                 continue;
             }
-            let mut target = -divergence(k, inp.vel, pos, nb.of(k), ops);
+            let mut target = 0.0;
+            for &j in nb.of(k) {
+                if let Some(akj) = a(k, j as usize) {
+                    target -= (inp.vel[j as usize] - inp.vel[k]).dot(&(minv[k] * akj));
+                }
+            }
+            target *= c;
             // The density term at fluid particles only: a wall particle's
             // number density is short wherever the fluid is, by design.
             if col as usize == k && kind_k == Kind::Fluid {
@@ -657,6 +713,40 @@ impl PpeSystem {
         // neighbourhood is one-sided. (A sealed, perfectly regular box would
         // leave GᵀG singular; CG then stops with an error.)
         self.pinned.clear();
+    }
+
+    /// G p at every fluid particle after a solve of [`Projection::Exact`]:
+    /// the operator of that solve, (d/n0)(Ĝ p + Ĥ), written to `out`
+    /// (zero for other particles).
+    pub fn exact_gradient(&self, out: &mut [Vec2]) {
+        let c = self.gradient_scale;
+        let (x, rows, known) = (&self.x, &self.g_rows, &self.known);
+        out.par_iter_mut().enumerate().for_each(|(i, g)| {
+            *g = match rows.get(i) {
+                Some(row) if !row.is_empty() || known[i] != Vec2::zeros() => {
+                    (row.iter()
+                        .map(|&(u, giu)| giu * x[u as usize])
+                        .sum::<Vec2>()
+                        + known[i])
+                        * c
+                }
+                _ => Vec2::zeros(),
+            };
+        });
+    }
+
+    /// D̃ u = −Gᵀ u at every unknown of the last [`Projection::Exact`]
+    /// assembly (a wall's includes its dummies'), for velocities `vel` of
+    /// the fluid particles: the divergence that projection drives to zero.
+    pub fn exact_divergence(&self, vel: &[Vec2], out: &mut Vec<f64>) {
+        let c = self.gradient_scale;
+        out.clear();
+        out.extend(self.g_cols.iter().map(|col| {
+            -c * col
+                .iter()
+                .map(|&(i, giu)| giu.dot(&vel[i as usize]))
+                .sum::<f64>()
+        }));
     }
 
     /// Gives every dummy particle the pressure of its wall particle plus

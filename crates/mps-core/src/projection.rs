@@ -5,7 +5,6 @@
 use crate::config::{ConfigError, SolverConfig, TimeStep};
 use crate::kernel::LatticeConstants;
 use crate::neighbours::NeighbourList;
-use crate::operators::GradientForm;
 use crate::operators::Operators;
 use crate::particles::{Kind, Particles};
 use crate::ppe::{PpeError, PpeInput, PpeSystem, Projection};
@@ -398,23 +397,23 @@ impl Simulation {
             let nb = &self.neighbours;
             let p = &mut self.particles;
             let (pos, pressure, kind) = (&p.pos, &p.pressure, &p.kind);
-            let (form, corrected) = if exact {
-                (GradientForm::Symmetric, false)
-            } else {
-                (cfg.gradient, cfg.gradient_correction)
-            };
             let scale = -dt / cfg.density;
-            self.scratch.par_iter_mut().enumerate().for_each(|(i, du)| {
-                *du = if kind[i] == Kind::Fluid {
-                    // Dummies carry no pressure (SPEC §2): they take no part,
-                    // except in the exact projection's G = −Dᵀ, where they
-                    // are neighbours with p = 0 as in the divergence.
-                    let value = |j: usize| (exact || kind[j].has_pressure()).then(|| pressure[j]);
-                    ops.gradient(i, pos, nb.of(i), form, corrected, value) * scale
-                } else {
-                    Vec2::zeros()
-                };
-            });
+            if exact {
+                // The G of the solve itself (ppe::Projection::Exact).
+                self.ppe.exact_gradient(&mut self.scratch);
+                self.scratch.par_iter_mut().for_each(|g| *g *= scale);
+            } else {
+                let (form, corrected) = (cfg.gradient, cfg.gradient_correction);
+                self.scratch.par_iter_mut().enumerate().for_each(|(i, du)| {
+                    *du = if kind[i] == Kind::Fluid {
+                        // Dummies carry no pressure (SPEC §2): they take no part.
+                        let value = |j: usize| kind[j].has_pressure().then(|| pressure[j]);
+                        ops.gradient(i, pos, nb.of(i), form, corrected, value) * scale
+                    } else {
+                        Vec2::zeros()
+                    };
+                });
+            }
             let du = &self.scratch;
             p.vel
                 .par_iter_mut()

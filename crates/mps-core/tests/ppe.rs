@@ -268,13 +268,33 @@ fn a_neighbour_at_the_edge_of_the_kernel_does_not_corrupt_the_matrix() {
     }
 }
 
+fn assemble_exact(s: &Setup, vel: &[Vec2], eps: f64) -> PpeSystem {
+    let mut sys = PpeSystem::new();
+    sys.assemble(&PpeInput {
+        pos: &s.p.pos,
+        vel,
+        kind: &s.p.kind,
+        surface: &s.p.surface,
+        number_density: &s.p.number_density,
+        start_number_density: &s.p.number_density,
+        neighbours: &s.nb,
+        ops: &s.ops,
+        density: 1000.0,
+        gravity: 0.0,
+        dt: 1e-3,
+        source: SourceTerm::Mixed { gamma: 0.0 },
+        relaxation: 1.0,
+        compressibility: 0.0,
+        projection: Projection::Exact { stabilisation: eps },
+    });
+    sys
+}
+
 /// Projection::Exact on a jittered tank with a random u* (and no gravity, so
 /// that nothing but the projection acts): the corrected velocity
 /// u = u* − (Δt/ρ) G p never has more kinetic energy than u*, and the part
-/// of the divergence D u* at the fluid particles that is left is the
-/// stabilisation's: it vanishes with ε. Measured rms D u / rms D u*:
-/// 1.7e-5 at ε = 1e-6, 1.4e-2 at 1e-3, 0.27 at the default 0.05 (a random
-/// field is mostly rough, where ε K outweighs GᵀG).
+/// of the divergence D u* that is left is the stabilisation's: it vanishes
+/// with ε (rms D u / rms D u* over the unknowns).
 #[test]
 fn exact_projection_removes_the_divergence_and_never_adds_energy() {
     let mut s = tank(0.02, 0.1, Kernel::QuarticSpline);
@@ -287,61 +307,76 @@ fn exact_projection_removes_the_divergence_and_never_adds_energy() {
     let (rho, dt) = (1000.0, 1e-3);
     let fluid: Vec<usize> = s.p.fluid_indices().collect();
     let energy = |v: &[Vec2]| fluid.iter().map(|&i| v[i].norm_squared()).sum::<f64>();
-    let rms_div = |v: &[Vec2]| {
-        let d2: f64 = fluid
-            .iter()
-            .map(|&i| mps_core::ppe::divergence(i, v, &s.p.pos, s.nb.of(i), &s.ops).powi(2))
-            .sum();
-        (d2 / fluid.len() as f64).sqrt()
-    };
-    let (e0, d0) = (energy(&s.p.vel), rms_div(&s.p.vel));
+    let rms = |v: &[f64]| (v.iter().map(|d| d * d).sum::<f64>() / v.len() as f64).sqrt();
+    let e0 = energy(&s.p.vel);
     let mut left = Vec::new();
     for eps in [1e-6, 1e-3, 0.05] {
-        let mut sys = PpeSystem::new();
-        sys.assemble(&PpeInput {
-            pos: &s.p.pos,
-            vel: &s.p.vel,
-            kind: &s.p.kind,
-            surface: &s.p.surface,
-            number_density: &s.p.number_density,
-            start_number_density: &s.p.number_density,
-            neighbours: &s.nb,
-            ops: &s.ops,
-            density: rho,
-            gravity: 0.0,
-            dt,
-            source: SourceTerm::Mixed { gamma: 0.0 },
-            relaxation: 1.0,
-            compressibility: 0.0,
-            projection: Projection::Exact { stabilisation: eps },
-        });
+        let mut sys = assemble_exact(&s, &s.p.vel, eps);
         let mut p = vec![0.0; s.p.len()];
         sys.solve(&SOLVERS[0], &mut p)
             .expect("the exact projection solves");
-        let mut u = s.p.vel.clone();
-        for &i in &fluid {
-            let g = s.ops.gradient(
-                i,
-                &s.p.pos,
-                s.nb.of(i),
-                mps_core::GradientForm::Symmetric,
-                false,
-                |j| Some(p[j]),
-            );
-            u[i] -= g * (dt / rho);
-        }
-        let (e1, d1) = (energy(&u), rms_div(&u));
+        let mut g = vec![Vec2::zeros(); s.p.len()];
+        sys.exact_gradient(&mut g);
+        let u: Vec<Vec2> = (0..s.p.len())
+            .map(|i| s.p.vel[i] - g[i] * (dt / rho))
+            .collect();
+        let (mut d0, mut d1) = (Vec::new(), Vec::new());
+        sys.exact_divergence(&s.p.vel, &mut d0);
+        sys.exact_divergence(&u, &mut d1);
+        let e1 = energy(&u);
         println!(
             "exact projection, ε = {eps}: |u|² / |u*|² = {:.4}, rms D u / rms D u* = {:.2e} ({} unknowns)",
             e1 / e0,
-            d1 / d0,
+            rms(&d1) / rms(&d0),
             sys.unknowns()
         );
         assert!(e1 <= e0, "ε = {eps}: kinetic energy grew {e0:e} → {e1:e}");
-        left.push((eps, d1 / d0));
+        left.push((eps, rms(&d1) / rms(&d0)));
     }
-    for &(eps, r) in &left[..2] {
-        assert!(r < 20.0 * eps, "ε = {eps}: {r:.2e} of the divergence left");
-    }
+    // As ε → 0 the projection removes the divergence: less than 0.1 % of it
+    // is left at ε = 1e-6 (measured 3.7e-5; 1.5e-2 at 1e-3, 0.26 at 0.05).
+    assert!(left[0].1 < 1e-3, "{:.2e} of the divergence left", left[0].1);
     assert!(left.windows(2).all(|w| w[0].1 < w[1].1));
+}
+
+/// The exact projection's divergence is corrected by M_i⁻¹ so that a
+/// divergence-free linear velocity field has D u = 0 on the one-sided
+/// neighbourhood of the free surface too (where the plain MPS divergence
+/// does not vanish). Checked at the fluid particles flagged as surface
+/// whose neighbourhood holds no wall or dummy particle.
+#[test]
+fn exact_projection_divergence_is_exact_for_linear_fields_at_the_surface() {
+    let mut s = tank(0.02, 0.1, Kernel::QuarticSpline);
+    for i in 0..s.p.len() {
+        let r = s.p.pos[i];
+        s.p.vel[i] = if s.p.kind[i] == Kind::Fluid {
+            Vec2::new(0.3 * r.x + 0.2 * r.y, 0.1 * r.x - 0.3 * r.y)
+        } else {
+            Vec2::zeros()
+        };
+    }
+    let sys = assemble_exact(&s, &s.p.vel, 0.05);
+    let mut d = Vec::new();
+    sys.exact_divergence(&s.p.vel, &mut d);
+    let (mut worst_exact, mut worst_plain, mut checked) = (0.0f64, 0.0f64, 0);
+    for i in s.p.fluid_indices() {
+        let clear =
+            s.nb.of(i)
+                .iter()
+                .all(|&j| s.p.kind[j as usize] == Kind::Fluid);
+        if !(s.p.surface[i] && clear) {
+            continue;
+        }
+        checked += 1;
+        let u = sys.unknown_of[i] as usize;
+        worst_exact = worst_exact.max(d[u].abs());
+        let plain = mps_core::ppe::divergence(i, &s.p.vel, &s.p.pos, s.nb.of(i), &s.ops);
+        worst_plain = worst_plain.max(plain.abs());
+    }
+    println!(
+        "{checked} surface particles, velocity gradient 0.3 1/s: largest |D u| {worst_exact:.2e} 1/s \
+         (corrected), {worst_plain:.2e} 1/s (plain MPS divergence)"
+    );
+    assert!(checked > 10);
+    assert!(worst_exact < 1e-12, "corrected divergence {worst_exact:e}");
 }

@@ -204,22 +204,30 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
          energy grows with the length of the free surface, does not change when Δt is halved, and keeps growing \
          with each variant tried — β = 0.9, r_e = 2.1 l0, the corrected gradient, Fickian particle shifting, \
          collision at 0.8 l0, ν_t up to 0.01 m²/s with the mixed source.\n\n\
-         **Exact projection:** the PPE is GᵀG p = b with G = −Dᵀ the symmetric gradient, the adjoint of the MPS \
-         divergence, so the correction is an orthogonal projection and never adds kinetic energy (tests \
-         `symmetric_gradient_is_the_negative_adjoint_of_the_divergence`, \
-         `exact_projection_removes_the_divergence_and_never_adds_energy`). No particle is flagged as surface: in G a \
-         missing neighbour acts as one at −p_i, which puts p = 0 half a spacing above the top row. So the pressure \
-         here is hydrostatic from h + l0/2 (2.5 % above ρ g h at the bed's wall row at h/l0 = 20), and a lattice at \
-         rest starts with 0.49 m/s² of spurious acceleration instead of 2.8, left by the stabilisation ε K that \
-         keeps the alternating null modes of G from growing. Its costs, measured on other scenes with the same \
-         settings (`mps run crates/mps-cases/scenes/runup_wall.toml --set 'numerics.ppe.source={kind=\"mixed\",\
-         gamma=0.2}' --set 'numerics.ppe.projection={kind=\"exact\"}' --set numerics.ppe.clamp_negative=false`): \
-         it is dissipative where the particles move. The solitary wave (H/h = 0.3) loses 14 % of its initial \
-         kinetic energy in the first step (the initial velocity field is not discretely divergence-free) and about \
-         a fifth of the rest over the next 1.8 s, and its run-up is 0.43 h against 0.62 h with the default (the \
-         laboratory value is near 0.65 h); ε = 0.01 or γ = 0.02 lose as much. A step costs 4× (run-up) to 7× \
-         (dam break) one of the approximate projection. So it is an option for still and slow water, not the \
-         default.\n\n",
+         **Exact projection:** the PPE is GᵀG p = b with G = −Dᵀ the adjoint of the MPS divergence (corrected by \
+         the moment matrix so that it is exact for linear velocity fields at the surface), so the correction is an \
+         orthogonal projection and never adds kinetic energy (tests `symmetric_gradient_is_the_negative_adjoint_of_the_\
+         divergence`, `exact_projection_removes_the_divergence_and_never_adds_energy`, \
+         `exact_projection_divergence_is_exact_for_linear_fields_at_the_surface`). No fluid particle is flagged as \
+         surface: in G a missing neighbour acts as one at −p_i, which puts p = 0 half a spacing above the top row, \
+         so the pressure is hydrostatic from h + l0/2 (2.5 % above ρ g h at the bed's wall row at h/l0 = 20). A \
+         lattice at rest starts with 0.49 m/s² of spurious acceleration instead of 2.8, what the stabilisation ε K \
+         (which keeps the alternating null modes of G from growing) leaves. Measured on the other scenes with the \
+         same settings (add `--set 'numerics.ppe.source={kind=\"mixed\",gamma=0.2}' --set \
+         'numerics.ppe.projection={kind=\"exact\"}' --set numerics.ppe.clamp_negative=false` to `mps run`; one \
+         thread, the machine not quiet, so the cost ratios are rough):\n\n\
+         | scene | default (approximate, SPEC §3 source) | exact projection |\n\
+         |---|---|---|\n\
+         | solitary channel, H/h = 0.4: crest at t = 1 s (theory x = 5.12 m, H = 0.2 m) | x = 4.939 m, H = 0.190 m | x = 5.081 m, H = 0.187 m |\n\
+         | solitary channel: total energy change over 1 s | +47 J/m (−34 to +47 on the way) | −20 J/m (−22 in the first step) |\n\
+         | run-up, H/h = 0.3: R/h | 0.615 | 0.605 |\n\
+         | run-up: total energy change over 1.8 s | +9 J/m (−19 to +55 on the way) | −29 J/m (−22 in the first step) |\n\
+         | dam break (0.0073 m): surge front at t = 0.2 s | 0.422 m | 0.407 m |\n\
+         | wall time per step, exact / default | 1 | 3.5× (channel), 4.3× (run-up), 5.4× (dam break) |\n\n\
+         The first step of the exact projection removes the part of the initial solitary-wave velocity field that \
+         is not discretely divergence-free (12 % of its kinetic energy in the run-up tank); after that the energy \
+         changes little. Because it costs 3.5–5.4 times as much per step and the validation suite's figures are \
+         pinned with the default, it is an option, not (yet) the default.\n\n",
     );
     let f = &figures[0].1;
     plot::line_chart(
