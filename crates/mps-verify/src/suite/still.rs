@@ -209,9 +209,10 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
          orthogonal projection and never adds kinetic energy (tests `symmetric_gradient_is_the_negative_adjoint_of_the_\
          divergence`, `exact_projection_removes_the_divergence_and_never_adds_energy`, \
          `exact_projection_divergence_is_exact_for_linear_fields_at_the_surface`). No fluid particle is flagged as \
-         surface: in G a missing neighbour acts as one at −p_i, which puts p = 0 half a spacing above the top row, \
-         so the pressure is hydrostatic from h + l0/2 (2.5 % above ρ g h at the bed's wall row at h/l0 = 20). A \
-         lattice at rest starts with 0.49 m/s² of spurious acceleration instead of 2.8, what the stabilisation ε K \
+         surface: in G a missing neighbour acts as one at −p_i, which puts p = 0 about half a spacing above the top \
+         row: a straight-line fit of the fluid pressure (h/l0 = 20, t = 4 s) has p = 0 at h + 0.41 l0 and a slope \
+         1.2 % above ρ g. The bed's wall row reads 4.4 % below that line (its pressures are fitted to the fluid's \
+         gradients, not extrapolated), hence the −1.2 % above. A lattice at rest starts with 0.49 m/s² of spurious acceleration instead of 2.8, what the stabilisation ε K \
          (which keeps the alternating null modes of G from growing) leaves. Measured on the other scenes with the \
          same settings (add `--set 'numerics.ppe.source={kind=\"mixed\",gamma=0.2}' --set \
          'numerics.ppe.projection={kind=\"exact\"}' --set numerics.ppe.clamp_negative=false` to `mps run`; one \
