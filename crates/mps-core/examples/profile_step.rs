@@ -7,7 +7,8 @@
 //! ```text
 //! cargo run --release -p mps-core --example profile_step -- \
 //!     [--sizes 2k,10k,50k] [--threads 1,2] [--steps 200] [--settle 20] \
-//!     [--solver pcg|cholesky] [--preconditioner jacobi|amg] [--tolerance 1e-8]
+//!     [--solver pcg|cholesky] [--preconditioner jacobi|amg] [--tolerance 1e-8] \
+//!     [--projection approximate|mixed|exact]
 //! ```
 //!
 //! Every tank is 2:1 (width = 2 × depth), walls 1.2 × depth high, with the
@@ -17,12 +18,16 @@
 //! `--settle` steps from the initial lattice are run but not measured.
 //! `--solver`, `--preconditioner` and `--tolerance` change only
 //! `cfg.ppe.solver` (`amg` = `Preconditioner::SmoothedAggregation`).
+//! `--projection mixed` (or `approximate`) is the approximate projection with the mixed source
+//! (γ = 0.2), `exact` the exact projection with that source
+//! (`ppe::Projection::Exact`, negative pressures kept): the pair compares the
+//! two projections at the same source.
 //! Sizes: 2k, 10k, 50k, 100k, 200k, 500k, 1m.
 
 mod support;
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::Preconditioner;
-use mps_core::{Kind, LinearSolver, Simulation, SolverConfig, StageTimes};
+use mps_core::ppe::{Preconditioner, Projection};
+use mps_core::{Kind, LinearSolver, Simulation, SolverConfig, SourceTerm, StageTimes};
 use std::time::{Duration, Instant};
 use support::{machine_busy_time, process_cpu_time};
 
@@ -39,11 +44,16 @@ const SIZES: [(&str, usize); 7] = [
 ];
 
 /// A settled-from-rest still-water simulation with `per_depth` spacings of depth.
-fn tank(per_depth: usize, solver: LinearSolver) -> Simulation {
+fn tank(per_depth: usize, pr: Protocol) -> Simulation {
     let depth = 0.5;
     let l0 = depth / per_depth as f64;
     let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
-    cfg.ppe.solver = solver;
+    cfg.ppe.solver = pr.solver;
+    if let Some(projection) = pr.projection {
+        cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
+        cfg.ppe.projection = projection;
+        cfg.ppe.clamp_negative = projection == Projection::Approximate;
+    }
     let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
     let p = still_water_tank(2.0 * depth, depth, 1.2 * depth, l0, layers);
     Simulation::new(p, cfg).expect("valid config")
@@ -103,6 +113,9 @@ struct Protocol {
     settle: usize,
     steps: usize,
     solver: LinearSolver,
+    /// None: the defaults (SPEC §3 source); Some: that projection with the
+    /// mixed source.
+    projection: Option<Projection>,
 }
 
 fn run(size: &'static str, per_depth: usize, threads: usize, pr: Protocol) -> Row {
@@ -111,7 +124,7 @@ fn run(size: &'static str, per_depth: usize, threads: usize, pr: Protocol) -> Ro
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut sim = tank(per_depth, pr.solver);
+        let mut sim = tank(per_depth, pr);
         for _ in 0..pr.settle {
             sim.step().expect("settling step");
         }
@@ -184,6 +197,7 @@ fn main() {
         settle: 20,
         steps: 200,
         solver: LinearSolver::default(),
+        projection: None,
     };
     let mut cholesky = false;
     let mut tolerance = None;
@@ -205,6 +219,13 @@ fn main() {
                     _ => panic!("--preconditioner jacobi|amg"),
                 }
             }
+            "--projection" => {
+                pr.projection = Some(match v.as_str() {
+                    "mixed" | "approximate" => Projection::Approximate,
+                    "exact" => Projection::exact(),
+                    _ => panic!("--projection mixed|exact"),
+                })
+            }
             _ => panic!("unknown option {a}"),
         }
     }
@@ -222,8 +243,8 @@ fn main() {
         }
     }
     println!(
-        "solver {:?}, {} settling steps, {} measured steps",
-        pr.solver, pr.settle, pr.steps
+        "solver {:?}, projection {:?}, {} settling steps, {} measured steps",
+        pr.solver, pr.projection, pr.settle, pr.steps
     );
 
     println!(
