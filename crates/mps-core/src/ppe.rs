@@ -95,8 +95,9 @@ pub enum Projection {
     ///
     /// Negative pressures are kept (`clamp_negative` must be false): a clamp
     /// would undo the projection. A has the wider stencil of neighbours of
-    /// neighbours (radius 2 r_e); a step costs 3.5–5.4 times one of
-    /// [`Projection::Approximate`] (reports/still_water.md).
+    /// neighbours (radius 2 r_e); a step costs 1.6–2.8 times one of
+    /// [`Projection::Approximate`] in moving scenes and about 4 times in
+    /// still water (reports/still_water.md, reports/performance.md).
     ///
     /// References: Cummins, S. J. & Rudman, M. (1999), J. Comput. Phys. 152,
     /// 584–607 (exact and approximate projections for particle methods).
@@ -632,27 +633,46 @@ impl PpeSystem {
         let particle_of = &self.particle_of;
         self.rows.par_iter_mut().enumerate().for_each(|(u, row)| {
             row.clear();
-            for &(i, giu) in &g_cols[u] {
-                for &(l, gil) in &g_rows[i as usize] {
-                    row.push((l, giu.dot(&gil)));
+            SLOTS.with(|slots| {
+                let mut slot = slots.borrow_mut();
+                if slot.len() < m {
+                    slot.resize(m, u32::MAX);
                 }
-            }
-            if stab > 0.0 {
-                let k = particle_of[u] as usize;
-                let mut diag = 0.0;
-                for &v in nb.of(k) {
-                    let v = v as usize;
-                    if unknown_of[v] != u32::MAX {
-                        let w = ops.weight_lap((pos[v] - pos[k]).norm());
-                        if w > 0.0 {
-                            row.push((unknown_of[v], -stab * w));
-                            diag += stab * w;
-                        }
+                // Sum into the row in visiting order, each column at the slot
+                // of its first contribution (the same bits at any thread count).
+                let mut add = |l: u32, v: f64| match slot[l as usize] {
+                    u32::MAX => {
+                        slot[l as usize] = row.len() as u32;
+                        row.push((l, v));
+                    }
+                    at => row[at as usize].1 += v,
+                };
+                for &(i, giu) in &g_cols[u] {
+                    for &(l, gil) in &g_rows[i as usize] {
+                        add(l, giu.dot(&gil));
                     }
                 }
-                row.push((u as u32, diag));
-            }
-            merge_sorted(row, |x, y| *x += y);
+                if stab > 0.0 {
+                    let k = particle_of[u] as usize;
+                    let mut diag = 0.0;
+                    for &v in nb.of(k) {
+                        let v = v as usize;
+                        if unknown_of[v] != u32::MAX {
+                            let w = ops.weight_lap((pos[v] - pos[k]).norm());
+                            if w > 0.0 {
+                                add(unknown_of[v], -stab * w);
+                                diag += stab * w;
+                            }
+                        }
+                    }
+                    add(u as u32, diag);
+                }
+                for e in row.iter() {
+                    slot[e.0 as usize] = u32::MAX;
+                }
+            });
+            // Columns are unique now: any sort gives the same order.
+            row.sort_unstable_by_key(|e| e.0);
         });
         let a_mat = &mut self.matrix;
         a_mat.row_ptr.clear();
@@ -1087,6 +1107,12 @@ pub fn divergence(i: usize, vel: &[Vec2], pos: &[Vec2], nbrs: &[u32], ops: &Oper
         }
     }
     s * DIM / ops.lattice.n0
+}
+
+thread_local! {
+    /// Per-thread map from a column to its place in the row being assembled
+    /// (u32::MAX: not yet in it), reset after every row.
+    static SLOTS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Sorts `row` by column (stably) and folds entries of equal columns with

@@ -224,11 +224,12 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
          | run-up, H/h = 0.3: R/h | 0.615 | 0.605 |\n\
          | run-up: total energy change over 1.8 s | +9 J/m (−19 to +55 on the way) | −29 J/m (−22 in the first step) |\n\
          | dam break (0.0073 m): surge front at t = 0.2 s | 0.422 m | 0.407 m |\n\
-         | wall time per step, exact / default | 1 | 3.5× (channel), 4.3× (run-up), 5.4× (dam break) |\n\n\
+         | wall time per step, exact / default | 1 | 1.6× (channel), 2.1× (run-up), 2.8× (dam break) |\n\n\
          The first step of the exact projection removes the part of the initial solitary-wave velocity field that \
          is not discretely divergence-free (12 % of its kinetic energy in the run-up tank); after that the energy \
-         changes little. Because it costs 3.5–5.4 times as much per step and the validation suite's figures are \
-         pinned with the default, it is an option, not (yet) the default.\n\n",
+         changes little. Because it costs 1.6–2.8 times as much per step in these scenes (about 4 times in still \
+         water, reports/performance.md) and the validation suite's figures are pinned with the default, it is an \
+         option, not (yet) the default.\n\n",
     );
     let f = &figures[0].1;
     plot::line_chart(
