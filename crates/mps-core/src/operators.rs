@@ -35,8 +35,9 @@ pub enum GradientForm {
     #[default]
     MinimumValue,
     /// Σ (φ_j + φ_i) r_ij w / |r_ij|²: the negative adjoint of the
-    /// divergence of SPEC §2, used by the exact projection
-    /// ([`crate::ppe::Projection::Exact`]). Not exact for linear fields where
+    /// divergence of SPEC §2 (the exact projection,
+    /// [`crate::ppe::Projection::Exact`], uses its moment-corrected form,
+    /// built in the PPE assembly). Not exact for linear fields where
     /// the neighbourhood is truncated: there (φ_i Σ r_ij w / |r_ij|²) pushes
     /// particles away from their crowded side.
     Symmetric,

@@ -197,7 +197,7 @@ fn still_water_kinetic_energy_decays_with_the_exact_projection() {
 /// fall (their p = 0 neighbours and the one-sided gradient hold them up at
 /// about half of g); with the exact one what is left is the stabilisation
 /// ε K acting on the hydrostatic field at the surface and the walls.
-/// Measured: 2.79 m/s² (0.28 g) and 0.49 m/s² (0.05 g).
+/// Measured: 2.79 m/s² (0.28 g) and 0.48995 m/s², 0.1 % under the 0.05 g bound.
 #[test]
 fn a_lattice_of_still_water_is_held_up_by_the_exact_projection() {
     let rms_acceleration = |make: fn(f64) -> SolverConfig| {
@@ -215,9 +215,9 @@ fn a_lattice_of_still_water_is_held_up_by_the_exact_projection() {
     let exact = rms_acceleration(config_exact);
     println!(
         "one step from rest: rms spurious acceleration {approximate:.3} m/s² (approximate), \
-         {exact:.3} m/s² (exact)"
+         {exact:.5} m/s² (exact)"
     );
-    assert!(exact < 0.1 * 9.81, "exact projection: {exact} m/s²");
+    assert!(exact < 0.05 * 9.81, "exact projection: {exact} m/s²");
 }
 
 #[test]
