@@ -118,7 +118,7 @@ fn the_matcher_finds_what_it_should_and_nothing_else() {
         format!("see {brief} §3 step 2"),
         format!("({brief}.md)"),
         format!("the {brief}'s default"),
-        format!("{brief}"),
+        format!("{brief} alone"),
         ["`..", "/shared/x.md`"].concat(),
         ["out: /wo", "rk/main/target"].concat(),
         ["/ro", "ot/.cargo"].concat(),
