@@ -47,6 +47,8 @@ use mps_core::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::solitary::SolitaryWave;
+
 /// Largest target Courant number Cr = Δt V_max / l0 accepted for the
 /// adaptive time step, and largest `max_courant` of a fixed one.
 ///
@@ -883,7 +885,7 @@ impl Scene {
     /// Initial free-surface elevation η(x) above h, m (0 unless a solitary wave).
     pub fn initial_eta(&self, x: f64) -> f64 {
         match self.solitary() {
-            Some((big_h, x0, _)) => solitary_eta(self.fluid.depth, big_h, x0, x),
+            Some((big_h, x0, _)) => solitary_wave(self.fluid.depth, big_h, x0).eta(x),
             None => 0.0,
         }
     }
@@ -1131,8 +1133,8 @@ impl Scene {
         }
         // Tails: warn when η at a wall exceeds TAIL_FRACTION H.
         let tail = k * (1.0 / TAIL_FRACTION).sqrt().acosh();
-        let at_left = solitary_eta(h, big_h, x0, 0.0) / big_h;
-        let at_right = solitary_eta(h, big_h, x0, width) / big_h;
+        let at_left = solitary_wave(h, big_h, x0).eta(0.0) / big_h;
+        let at_right = solitary_wave(h, big_h, x0).eta(width) / big_h;
         if at_left > TAIL_FRACTION || at_right > TAIL_FRACTION {
             // ∫ sech² = k tanh: the share of the wave's excess volume inside.
             let inside = 0.5 * (((width - x0) / k).tanh() + (x0 / k).tanh());
@@ -1218,7 +1220,7 @@ impl Scene {
         let fall = (2.0 * self.fluid.gravity * self.max_initial_level()).sqrt();
         let initial = match self.solitary() {
             Some((big_h, x0, profile)) => {
-                solitary_u(profile, self.fluid.depth, big_h, self.fluid.gravity, x0, x0)
+                solitary_wave(self.fluid.depth, big_h, x0).velocity(profile, self.fluid.gravity, x0)
             }
             None => 0.0,
         };
@@ -1372,12 +1374,13 @@ impl Scene {
                 crest_x,
                 velocity,
             } => {
+                let wave = solitary_wave(h, height, crest_x);
                 tank.add_fluid(
                     &mut p,
                     0.0,
                     width,
-                    |x| h + solitary_eta(h, height, crest_x, x),
-                    |x, _| Vec2::new(solitary_u(velocity, h, height, g, crest_x, x), 0.0),
+                    |x| h + wave.eta(x),
+                    |x, _| Vec2::new(wave.velocity(velocity, g, x), 0.0),
                 );
             }
             InitialCondition::DamBreak {
@@ -1402,20 +1405,12 @@ impl Scene {
     }
 }
 
-/// Solitary-wave elevation η(x) = H / cosh²((x − x0) / sqrt(4h³/(3H))), m.
-pub fn solitary_eta(h: f64, big_h: f64, x0: f64, x: f64) -> f64 {
-    let k = (4.0 * h * h * h / (3.0 * big_h)).sqrt();
-    let c = ((x - x0) / k).cosh();
-    big_h / (c * c)
-}
-
-/// Solitary-wave horizontal velocity at x, m/s (SPEC §4): the paper's
-/// (η/h) sqrt(g h), or the mass-consistent c η / (h + η), c = sqrt(g (h + H)).
-pub fn solitary_u(profile: SolitaryVelocity, h: f64, big_h: f64, g: f64, x0: f64, x: f64) -> f64 {
-    let eta = solitary_eta(h, big_h, x0, x);
-    match profile {
-        SolitaryVelocity::Paper => eta / h * (g * h).sqrt(),
-        SolitaryVelocity::MassConsistent => (g * (h + big_h)).sqrt() * eta / (h + eta),
+/// The solitary wave of depth `h`, height `big_h`, crest at `x0`.
+fn solitary_wave(h: f64, big_h: f64, x0: f64) -> SolitaryWave {
+    SolitaryWave {
+        depth: h,
+        height: big_h,
+        crest_x: x0,
     }
 }
 

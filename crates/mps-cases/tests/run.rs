@@ -95,9 +95,11 @@ fn a_run_writes_series_snapshots_and_summary() {
             out_dir: Some(out.clone()),
             max_steps: None,
             progress: Some(&mut cb),
+            observer: None,
         },
     )
-    .unwrap();
+    .unwrap()
+    .summary;
     assert_eq!(calls, sum.steps);
     // The last step overshoots the end time by less than one Δt.
     assert!(sum.simulated_time_s >= 0.06 && sum.simulated_time_s < 0.06 + sum.global.dt_max);
@@ -189,9 +191,11 @@ fn a_step_limit_stops_early() {
             out_dir: Some(dir.path().to_path_buf()),
             max_steps: Some(2),
             progress: None,
+            observer: None,
         },
     )
-    .unwrap();
+    .unwrap()
+    .summary;
     assert_eq!(sum.steps, 2);
     let j = summary(dir.path());
     assert_eq!(j["status"]["state"], "step_limit");

@@ -44,9 +44,11 @@ fn every_scene_runs_a_few_steps() {
                 out_dir: Some(dir.path().to_path_buf()),
                 max_steps: Some(3),
                 progress: None,
+                observer: None,
             },
         )
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .summary;
         assert_eq!(sum.steps, 3, "{}", path.display());
         assert!(dir.path().join("summary.json").exists());
         assert!(dir.path().join("global.csv").exists());

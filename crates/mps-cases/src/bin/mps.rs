@@ -168,13 +168,16 @@ fn run_scene(path: PathBuf, set: Vec<String>, out: Option<PathBuf>, quiet: bool)
             out_dir: out.clone(),
             max_steps: None,
             progress: Some(&mut report),
+            observer: None,
         },
     );
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
     let dir = out.unwrap_or_else(|| scene.output_dir());
-    let summary = result.with_context(|| format!("running {}", path.display()))?;
+    let summary = result
+        .with_context(|| format!("running {}", path.display()))?
+        .summary;
     if !quiet {
         print_summary(&summary, &dir);
     }

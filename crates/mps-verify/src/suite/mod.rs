@@ -188,9 +188,9 @@ impl Suite {
         );
         let wall_s = start.elapsed().as_secs_f64();
         match result {
-            Ok(summary) => Ok(Outcome {
+            Ok(output) => Ok(Outcome {
                 label: label.into(),
-                summary: Some(summary),
+                summary: Some(output.summary),
                 error: None,
                 dir,
                 wall_s,

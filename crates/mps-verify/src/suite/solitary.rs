@@ -9,6 +9,7 @@ use crate::theory;
 use anyhow::Context as _;
 use mps_cases::run::ProbeSummary;
 use mps_cases::scene::InitialCondition;
+use mps_cases::solitary::SolitaryWave;
 use mps_cases::Scene;
 use mps_core::{Kind, Simulation};
 
@@ -234,7 +235,12 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             let theory: Vec<(f64, f64)> = (0..=300)
                 .map(|k| {
                     let x = 7.5 * k as f64 / 300.0;
-                    (x, theory::solitary_eta(x, x0 + c * t, h0, hh))
+                    let wave = SolitaryWave {
+                        depth: h0,
+                        height: hh,
+                        crest_x: x0 + c * t,
+                    };
+                    (x, wave.eta(x))
                 })
                 .collect();
             series.push(Series::line(format!("theory t = {t} s"), theory));

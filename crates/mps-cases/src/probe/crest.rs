@@ -1,0 +1,306 @@
+//! The crest tracker (`docs/method.md` §8): crest position and height of
+//! the main body's free surface.
+
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+
+use super::listed::{lerp, Interpolate, ListedTimes};
+use super::{
+    cramer, Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row,
+    SurfacePoint,
+};
+use crate::output::OutputError;
+
+/// The crest of a wave.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Crest {
+    /// Crest position x, m.
+    pub x: f64,
+    /// Crest height above still water, m.
+    pub height: f64,
+}
+
+impl Interpolate for Crest {
+    fn interpolate(before: Self, after: Self, s: f64) -> Self {
+        Crest {
+            x: lerp(before.x, after.x, s),
+            height: lerp(before.height, after.height, s),
+        }
+    }
+}
+
+/// A crest at one time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CrestAt {
+    /// Time, s.
+    pub time: f64,
+    /// Crest position, m.
+    pub x: f64,
+    /// Crest height above still water, m.
+    pub height: f64,
+}
+
+impl CrestAt {
+    fn new(time: f64, c: Crest) -> Self {
+        Self {
+            time,
+            x: c.x,
+            height: c.height,
+        }
+    }
+}
+
+impl Row for CrestAt {
+    fn values(&self) -> Vec<f64> {
+        vec![self.time, self.x, self.height]
+    }
+}
+
+/// The crest of a profile ([`super::surface_profile`]): the highest column,
+/// refined by the parabola through it and its two neighbour columns (both
+/// present and l0 away): with η₋, η₀, η₊ at x₀ − l0, x₀, x₀ + l0 and
+/// d = η₋ − 2η₀ + η₊ < 0, the vertex is at
+/// x = x₀ + l0 (η₋ − η₊) / (2d), height η₀ − (η₋ − η₊)² / (8d).
+/// When several adjacent columns share the top value (a flat crest of the
+/// lattice: rows are l0 apart), the crest is the middle of that plateau at
+/// its height. Without both neighbours, or when the three points are not
+/// concave, the top column itself is returned. None for an empty profile.
+pub fn crest(profile: &[SurfacePoint], l0: f64) -> Option<Crest> {
+    let (k, top) = profile
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.eta.total_cmp(&b.1.eta).then(b.0.cmp(&a.0)))?;
+    let plain = Crest {
+        x: top.x,
+        height: top.eta,
+    };
+    let adjacent = |a: f64, b: f64| ((b - a) - l0).abs() < 1e-6 * l0;
+    // A plateau of equal tops starting at k (the first maximum).
+    let level = top.eta - 1e-9 * l0.max(top.eta.abs());
+    let mut end = k;
+    while end + 1 < profile.len()
+        && profile[end + 1].eta >= level
+        && adjacent(profile[end].x, profile[end + 1].x)
+    {
+        end += 1;
+    }
+    if end > k {
+        return Some(Crest {
+            x: 0.5 * (profile[k].x + profile[end].x),
+            height: top.eta,
+        });
+    }
+    if k == 0 || k + 1 >= profile.len() {
+        return Some(plain);
+    }
+    let (left, right) = (profile[k - 1], profile[k + 1]);
+    if !adjacent(left.x, top.x) || !adjacent(top.x, right.x) {
+        return Some(plain);
+    }
+    let d = left.eta - 2.0 * top.eta + right.eta;
+    if d >= 0.0 {
+        return Some(plain);
+    }
+    let s = left.eta - right.eta;
+    Some(Crest {
+        x: top.x + l0 * s / (2.0 * d),
+        height: top.eta - s * s / (8.0 * d),
+    })
+}
+
+/// The crest of a ragged profile: the 3-point rule of [`crest`] made robust
+/// to the column-to-column noise of a particle surface.
+///
+/// 1. η is smoothed by a running median over `half_width` columns on each
+///    side (a median ignores isolated spikes and dips), and the column k*
+///    of the largest median is taken (ties: the largest running mean, then
+///    the middle of a run of equal columns, as on a flat lattice crest);
+/// 2. the parabola η ≈ a + b (x − x_k*) + c (x − x_k*)² is fitted by least
+///    squares to the (unsmoothed) columns within `half_width` l0 of x_k*;
+///    with c < 0 the crest is its vertex, x = x_k* − b / (2c) (kept inside
+///    the window) and height a − b² / (4c).
+///
+/// Exact for a parabolic crest; `half_width = 0` (or fewer than three
+/// columns, or a window that is not concave) falls back to [`crest`] on the
+/// window. None for an empty profile.
+pub fn crest_fit(profile: &[SurfacePoint], l0: f64, half_width: usize) -> Option<Crest> {
+    if half_width == 0 || profile.len() < 3 {
+        return crest(profile, l0);
+    }
+    let n = profile.len();
+    // (running median, running mean) of each column: the median decides,
+    // the mean breaks its ties.
+    let smooth: Vec<(f64, f64)> = (0..n)
+        .map(|k| {
+            let (lo, hi) = (k.saturating_sub(half_width), (k + half_width).min(n - 1));
+            let mut v: Vec<f64> = profile[lo..=hi].iter().map(|p| p.eta).collect();
+            v.sort_by(f64::total_cmp);
+            let m = v.len() / 2;
+            let median = if v.len() % 2 == 1 {
+                v[m]
+            } else {
+                0.5 * (v[m - 1] + v[m])
+            };
+            (median, v.iter().sum::<f64>() / v.len() as f64)
+        })
+        .collect();
+    let best = (0..n).max_by(|&a, &b| {
+        (smooth[a].0.total_cmp(&smooth[b].0))
+            .then(smooth[a].1.total_cmp(&smooth[b].1))
+            .then(b.cmp(&a))
+    })?;
+    // A run of equal values (a flat lattice crest): its middle column.
+    let tied = |j: usize| {
+        (smooth[j].0 - smooth[best].0).abs() <= 1e-12 * l0
+            && (smooth[j].1 - smooth[best].1).abs() <= 1e-12 * l0
+    };
+    let mut last = best;
+    while last + 1 < n && tied(last + 1) {
+        last += 1;
+    }
+    let k = (best + last) / 2;
+    let xc = profile[k].x;
+    let reach = half_width as f64 * l0 * (1.0 + 1e-9);
+    let window: Vec<SurfacePoint> = profile
+        .iter()
+        .copied()
+        .filter(|p| (p.x - xc).abs() <= reach)
+        .collect();
+    // Normal equations of the least-squares parabola in s = (x − xc) / l0.
+    let mut m = Matrix3::<f64>::zeros();
+    let mut r = Vector3::<f64>::zeros();
+    for p in &window {
+        let s = (p.x - xc) / l0;
+        let basis = [1.0, s, s * s];
+        for a in 0..3 {
+            r[a] += basis[a] * p.eta;
+            for b in 0..3 {
+                m[(a, b)] += basis[a] * basis[b];
+            }
+        }
+    }
+    let det = m.determinant();
+    if window.len() < 3 || det.abs() < 1e-12 {
+        return crest(&window, l0);
+    }
+    let (a, b, c) = (
+        cramer(&m, &r, det, 0),
+        cramer(&m, &r, det, 1),
+        cramer(&m, &r, det, 2),
+    );
+    // Not concave (or flat to round-off): no vertex to take.
+    if c >= -1e-9 * (a.abs() + l0) {
+        return crest(&window, l0);
+    }
+    let s = (-b / (2.0 * c)).clamp(-(half_width as f64), half_width as f64);
+    Some(Crest {
+        x: xc + s * l0,
+        height: a + b * s + c * s * s,
+    })
+}
+
+/// The fit of [`crest_fit`] with the probe's window.
+#[derive(Clone, Copy)]
+struct Fit {
+    l0: f64,
+    window: usize,
+}
+
+impl Fit {
+    fn of(self, frame: &mut Frame<'_>) -> Option<Crest> {
+        crest_fit(&frame.profile(), self.l0, self.window)
+    }
+}
+
+/// The crest tracker: `NAME.csv` (time, crest x, crest height) and the
+/// crest at listed times.
+pub(super) struct CrestProbe {
+    name: String,
+    fit: Fit,
+    series: Recorded<CrestAt>,
+    listed: ListedTimes<Option<Crest>>,
+    at: Vec<CrestAt>,
+}
+
+impl CrestProbe {
+    pub(super) fn new(
+        name: &str,
+        window: usize,
+        times: &[f64],
+        ctx: &Context,
+        out: &mut Outputs<'_>,
+    ) -> Result<Self, OutputError> {
+        let writer = out.series(
+            &format!("{name}.csv"),
+            &[
+                &ctx.head,
+                "crest tracker: top of each lattice column of the main fluid body; crest = vertex of the least-squares parabola over the columns around the highest running mean (probe::crest_fit)",
+                &ctx.level_note,
+            ],
+            &[("time", "s"), ("crest_x", "m"), ("crest_height", "m")],
+        )?;
+        Ok(Self {
+            name: name.to_owned(),
+            fit: Fit { l0: ctx.l0, window },
+            series: Recorded::new(writer),
+            listed: ListedTimes::new(times),
+            at: Vec::new(),
+        })
+    }
+
+    fn record(&mut self, values: Vec<(f64, Option<Crest>)>) {
+        self.at.extend(
+            values
+                .into_iter()
+                .filter_map(|(t, c)| c.map(|c| CrestAt::new(t, c))),
+        );
+    }
+}
+
+impl Probe for CrestProbe {
+    fn start(&mut self, frame: &mut Frame<'_>, _out: &mut Outputs<'_>) -> Result<(), OutputError> {
+        let (fit, t) = (self.fit, frame.time());
+        let v = self.listed.reached(t, || fit.of(frame));
+        self.record(v);
+        Ok(())
+    }
+
+    fn before_step(&mut self, frame: &mut Frame<'_>, end: f64) {
+        let fit = self.fit;
+        self.listed.before_step(end, || fit.of(frame));
+    }
+
+    fn after_step(
+        &mut self,
+        frame: &mut Frame<'_>,
+        t0: f64,
+        _out: &mut Outputs<'_>,
+    ) -> Result<(), OutputError> {
+        let (fit, t) = (self.fit, frame.time());
+        let v = self.listed.after_step(t0, t, || fit.of(frame));
+        self.record(v);
+        Ok(())
+    }
+
+    fn sample(&mut self, frame: &mut Frame<'_>) -> Result<(), OutputError> {
+        match self.fit.of(frame) {
+            Some(c) => self.series.push(CrestAt::new(frame.time(), c)),
+            None => Ok(()),
+        }
+    }
+
+    fn summary(&self) -> ProbeSummary {
+        ProbeSummary::Crest {
+            name: self.name.clone(),
+            at: self.at.clone(),
+            last: self.series.last().copied(),
+        }
+    }
+
+    fn into_record(self: Box<Self>) -> ProbeRecord {
+        ProbeRecord::Crest {
+            name: self.name,
+            samples: self.series.into_rows(),
+        }
+    }
+}

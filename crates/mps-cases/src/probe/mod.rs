@@ -1,0 +1,422 @@
+//! Probes (`docs/method.md` §8): what a run measures, one file per kind.
+//!
+//! Each kind is a [`Probe`]: built from its [`ProbeSpec`] by [`build`] (the
+//! registry), it creates its CSV series, updates itself after every step and
+//! at every sampled row, and reduces to its figures in `summary.json`
+//! ([`ProbeSummary`]) and to its typed series in memory ([`ProbeRecord`]).
+//! The observables themselves are pure functions of the particle state
+//! ([`main_body`], [`surface_profile`], [`crest_fit`], [`runup`],
+//! [`pressure_at`], [`surge_front`], [`global`]).
+//!
+//! Elevations are measured above a still-water level passed in (the
+//! lattice level of the scene, [`crate::Scene::still_level`]); positions are
+//! in m, pressures in Pa, energies in J per metre of depth (the 2D model is
+//! a slice of unit depth).
+
+mod body;
+mod crest;
+mod global;
+mod listed;
+mod pressure;
+mod profile;
+mod runup;
+mod surge_front;
+
+use std::path::Path;
+
+use mps_core::Particles;
+use serde::Serialize;
+
+use crate::output::{OutputError, SeriesWriter};
+use crate::scene::{ProbeSpec, Scene, WallSide};
+
+pub use body::{fluid, fluid_groups, main_body, surface_profile, SurfacePoint, MAIN_BODY_LINK};
+pub use crest::{crest, crest_fit, Crest, CrestAt};
+pub use global::{counts, energy, global, Counts, GlobalProbe, GlobalSample, GlobalSummary};
+pub use pressure::{pressure_at, PressureAverage, PressureField, PressureSample};
+pub use profile::{ProfileAt, ProfileSample};
+pub use runup::{runup, RunupSample};
+pub use surge_front::{surge_front, FrontAt};
+
+/// One probe of a run (see the [module docs](self)). The runner calls, in
+/// this order: [`sample`](Self::sample) and [`start`](Self::start) at t = 0;
+/// then for every step [`before_step`](Self::before_step), the step,
+/// [`after_step`](Self::after_step), and [`sample`](Self::sample) when a row
+/// is due; [`summary`](Self::summary) and
+/// [`into_record`](Self::into_record) at the end.
+pub trait Probe {
+    /// Listed times reached at the start of the run.
+    fn start(&mut self, _frame: &mut Frame<'_>, _out: &mut Outputs<'_>) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    /// Before a step from the frame's time to `end` (the solver's Δt).
+    fn before_step(&mut self, _frame: &mut Frame<'_>, _end: f64) {}
+
+    /// After an accepted step from `t0` to the frame's time.
+    fn after_step(
+        &mut self,
+        _frame: &mut Frame<'_>,
+        _t0: f64,
+        _out: &mut Outputs<'_>,
+    ) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    /// One row of the probe's series at the frame's time.
+    fn sample(&mut self, _frame: &mut Frame<'_>) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    /// The probe's figures for `summary.json`.
+    fn summary(&self) -> ProbeSummary;
+
+    /// The probe's recorded series.
+    fn into_record(self: Box<Self>) -> ProbeRecord;
+}
+
+/// The probe of `spec` (the registry of probe kinds): creates its CSV
+/// series in `out`.
+pub fn build(
+    spec: &ProbeSpec,
+    scene: &Scene,
+    ctx: &Context,
+    out: &mut Outputs<'_>,
+) -> Result<Box<dyn Probe>, OutputError> {
+    Ok(match spec {
+        ProbeSpec::Crest {
+            name,
+            window,
+            times,
+        } => Box::new(crest::CrestProbe::new(name, *window, times, ctx, out)?),
+        ProbeSpec::Runup { name, wall, band } => Box::new(runup::RunupProbe::new(
+            name,
+            *wall,
+            scene.wall_x(*wall),
+            *band,
+            ctx,
+            out,
+        )?),
+        ProbeSpec::Profile { name, times } => Box::new(profile::ProfileProbe::new(name, times)),
+        ProbeSpec::Pressure {
+            name,
+            point,
+            radius,
+            estimator,
+            average,
+        } => Box::new(pressure::PressureProbe::new(
+            name, *point, *radius, *estimator, *average, ctx, out,
+        )?),
+        ProbeSpec::SurgeFront { name, times } => {
+            Box::new(surge_front::SurgeFrontProbe::new(name, times, ctx, out)?)
+        }
+    })
+}
+
+/// What the probes of a scene share: its geometry and the header lines of
+/// their CSV files.
+#[derive(Debug, Clone)]
+pub struct Context {
+    /// Particle spacing l0, m.
+    pub l0: f64,
+    /// Still-water level of the lattice, m.
+    pub still_level: f64,
+    /// Still-water depth h, m.
+    pub depth: f64,
+    /// ρ g, Pa/m.
+    pub rho_g: f64,
+    /// Scene name.
+    pub scene_name: String,
+    /// First comment line of every CSV: scene, hash, solver version.
+    pub head: String,
+    /// Comment line stating the level elevations are measured from.
+    pub level_note: String,
+}
+
+impl Context {
+    /// The context of `scene`, whose hash is `hash`.
+    pub fn new(scene: &Scene, hash: &str) -> Self {
+        let still_level = scene.still_level();
+        Self {
+            l0: scene.spacing(),
+            still_level,
+            depth: scene.fluid.depth,
+            rho_g: scene.fluid.density * scene.fluid.gravity,
+            scene_name: scene.name.clone(),
+            head: format!(
+                "scene {} ({hash}), mps-cases {}",
+                scene.name,
+                env!("CARGO_PKG_VERSION")
+            ),
+            level_note: format!(
+                "elevations are above the still-water level of the lattice, y = {still_level} m"
+            ),
+        }
+    }
+}
+
+/// One state of the particles as the probes see it, with the main body and
+/// the pressure cells computed once and shared by all probes.
+pub struct Frame<'a> {
+    particles: &'a Particles,
+    time: f64,
+    ctx: &'a Context,
+    body: Option<Vec<usize>>,
+    pressure: Option<PressureField<'a>>,
+}
+
+impl<'a> Frame<'a> {
+    /// The state `particles` at `time` (s).
+    pub fn new(particles: &'a Particles, time: f64, ctx: &'a Context) -> Self {
+        Self {
+            particles,
+            time,
+            ctx,
+            body: None,
+            pressure: None,
+        }
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &'a Particles {
+        self.particles
+    }
+
+    /// Time of the state, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// What the probes share.
+    pub fn ctx(&self) -> &'a Context {
+        self.ctx
+    }
+
+    /// The main body ([`main_body`]).
+    pub fn body(&mut self) -> &[usize] {
+        let (p, l0) = (self.particles, self.ctx.l0);
+        self.body.get_or_insert_with(|| main_body(p, l0))
+    }
+
+    /// The free-surface profile of the main body ([`surface_profile`]).
+    pub fn profile(&mut self) -> Vec<SurfacePoint> {
+        let (p, l0, level) = (self.particles, self.ctx.l0, self.ctx.still_level);
+        surface_profile(p, self.body(), l0, level)
+    }
+
+    /// The pressure-carrying particles binned in cells of l0.
+    pub fn pressure_field(&mut self) -> &PressureField<'a> {
+        let (p, l0) = (self.particles, self.ctx.l0);
+        self.pressure.get_or_insert_with(|| PressureField::new(p, l0))
+    }
+}
+
+/// Where the probes write: the output directory, and the list of files
+/// written (for `summary.json`).
+pub struct Outputs<'a> {
+    dir: &'a Path,
+    files: &'a mut Vec<String>,
+}
+
+impl<'a> Outputs<'a> {
+    /// Files in `dir`, recorded in `files`.
+    pub fn new(dir: &'a Path, files: &'a mut Vec<String>) -> Self {
+        Self { dir, files }
+    }
+
+    /// Creates the series `file` (recorded at once, so a stopped run lists
+    /// it).
+    pub fn series(
+        &mut self,
+        file: &str,
+        comments: &[&str],
+        columns: &[(&str, &str)],
+    ) -> Result<SeriesWriter, OutputError> {
+        let w = SeriesWriter::create_with_comments(self.dir.join(file), comments, columns)?;
+        self.files.push(file.to_owned());
+        Ok(w)
+    }
+
+    /// Writes the whole table `file` (recorded once complete).
+    pub fn table(
+        &mut self,
+        file: &str,
+        comments: &[&str],
+        columns: &[(&str, &str)],
+        rows: impl IntoIterator<Item = Vec<f64>>,
+    ) -> Result<(), OutputError> {
+        let mut w = SeriesWriter::create_with_comments(self.dir.join(file), comments, columns)?;
+        for row in rows {
+            w.push(&row)?;
+        }
+        self.files.push(file.to_owned());
+        Ok(())
+    }
+}
+
+/// A row of a probe series: its values in the CSV's column order.
+pub trait Row {
+    /// The values, one per column.
+    fn values(&self) -> Vec<f64>;
+}
+
+/// A series written to CSV and kept in memory, row for row.
+#[derive(Debug)]
+pub struct Recorded<T> {
+    writer: SeriesWriter,
+    rows: Vec<T>,
+}
+
+impl<T: Row> Recorded<T> {
+    /// Rows go to `writer`.
+    pub fn new(writer: SeriesWriter) -> Self {
+        Self {
+            writer,
+            rows: Vec::new(),
+        }
+    }
+
+    /// Writes `row` and keeps it.
+    pub fn push(&mut self, row: T) -> Result<(), OutputError> {
+        self.writer.push(&row.values())?;
+        self.rows.push(row);
+        Ok(())
+    }
+
+    /// The last row.
+    pub fn last(&self) -> Option<&T> {
+        self.rows.last()
+    }
+
+    /// All rows.
+    pub fn into_rows(self) -> Vec<T> {
+        self.rows
+    }
+}
+
+/// What each probe reduces to in `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ProbeSummary {
+    /// Crest tracker.
+    Crest {
+        /// Probe name.
+        name: String,
+        /// Crest at the listed times reached.
+        at: Vec<CrestAt>,
+        /// Crest at the end of the run.
+        last: Option<CrestAt>,
+    },
+    /// Run-up gauge.
+    Runup {
+        /// Probe name.
+        name: String,
+        /// Which wall.
+        wall: WallSide,
+        /// Maximum run-up R above still water over every step, m.
+        max_m: Option<f64>,
+        /// R / h.
+        max_over_depth: Option<f64>,
+        /// Time of the maximum, s.
+        time_of_max: Option<f64>,
+    },
+    /// Surface profiles.
+    Profile {
+        /// Probe name.
+        name: String,
+        /// The profiles written.
+        at: Vec<ProfileAt>,
+    },
+    /// Pressure probe.
+    Pressure {
+        /// Probe name.
+        name: String,
+        /// The point, m.
+        point: [f64; 2],
+        /// Hydrostatic pressure ρ g (still level − y) at the point, Pa.
+        hydrostatic_pa: f64,
+        /// Pressure at the end of the run, Pa.
+        last_pa: Option<f64>,
+        /// Time average, if a window was given.
+        average: Option<PressureAverage>,
+    },
+    /// Surge front.
+    SurgeFront {
+        /// Probe name.
+        name: String,
+        /// Front at the listed times reached.
+        at: Vec<FrontAt>,
+        /// Front at the end of the run.
+        last: Option<FrontAt>,
+    },
+}
+
+/// The series a probe recorded, typed: the rows of its CSV file(s).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProbeRecord {
+    /// Crest tracker: the crest at every sampled row.
+    Crest {
+        /// Probe name.
+        name: String,
+        /// The rows of `NAME.csv`.
+        samples: Vec<CrestAt>,
+    },
+    /// Run-up gauge: run-up and its running maximum at every sampled row.
+    Runup {
+        /// Probe name.
+        name: String,
+        /// The rows of `NAME.csv`.
+        samples: Vec<RunupSample>,
+    },
+    /// Surface profiles at the listed times.
+    Profile {
+        /// Probe name.
+        name: String,
+        /// One per `NAME_tT.TTTT.csv`.
+        profiles: Vec<ProfileSample>,
+    },
+    /// Pressure probe: the pressure at every sampled row.
+    Pressure {
+        /// Probe name.
+        name: String,
+        /// The rows of `NAME.csv`.
+        samples: Vec<PressureSample>,
+    },
+    /// Surge front: the front at every sampled row.
+    SurgeFront {
+        /// Probe name.
+        name: String,
+        /// The rows of `NAME.csv`.
+        samples: Vec<FrontAt>,
+    },
+}
+
+impl ProbeRecord {
+    /// The probe's name.
+    pub fn name(&self) -> &str {
+        match self {
+            ProbeRecord::Crest { name, .. }
+            | ProbeRecord::Runup { name, .. }
+            | ProbeRecord::Profile { name, .. }
+            | ProbeRecord::Pressure { name, .. }
+            | ProbeRecord::SurgeFront { name, .. } => name,
+        }
+    }
+}
+
+/// Component `col` of the solution of m x = r by Cramer's rule, given
+/// det = det m (≠ 0): the 3×3 least-squares fits of the crest and pressure
+/// probes.
+pub(crate) fn cramer(
+    m: &nalgebra::Matrix3<f64>,
+    r: &nalgebra::Vector3<f64>,
+    det: f64,
+    col: usize,
+) -> f64 {
+    let mut mc = *m;
+    mc.set_column(col, r);
+    mc.determinant() / det
+}
+
+#[cfg(test)]
+mod tests;

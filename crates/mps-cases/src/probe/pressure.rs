@@ -1,0 +1,317 @@
+//! The pressure probe (`docs/method.md` §8): the pressure at a point from
+//! the fluid and wall particles around it, and its time average.
+
+use mps_core::{Kernel, Particles, Vec2};
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+
+use super::{cramer, Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
+use crate::output::OutputError;
+use crate::scene::PressureEstimator;
+
+/// The pressure-carrying particles (fluid and wall; dummies are left out)
+/// binned in square cells, to find those near a point without scanning
+/// every particle. Within a cell, indices are ascending.
+#[derive(Debug, Clone)]
+pub struct PressureField<'a> {
+    particles: &'a Particles,
+    cell: f64,
+    /// Lower-left corner of the grid, m.
+    origin: Vec2,
+    nx: usize,
+    ny: usize,
+    /// Particles of cell c: `sorted[start[c]..start[c + 1]]`.
+    start: Vec<usize>,
+    sorted: Vec<usize>,
+}
+
+impl<'a> PressureField<'a> {
+    /// The particles of `p` with a pressure, in cells of size `cell` (m, > 0).
+    pub fn new(p: &'a Particles, cell: f64) -> Self {
+        let idx: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i].has_pressure()).collect();
+        let mut origin = Vec2::new(f64::INFINITY, f64::INFINITY);
+        let mut top = Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for &i in &idx {
+            origin = origin.inf(&p.pos[i]);
+            top = top.sup(&p.pos[i]);
+        }
+        let extent = |lo: f64, hi: f64| {
+            if hi >= lo {
+                ((hi - lo) / cell) as usize + 1
+            } else {
+                1
+            }
+        };
+        let (nx, ny) = (extent(origin.x, top.x), extent(origin.y, top.y));
+        let mut field = Self {
+            particles: p,
+            cell,
+            origin,
+            nx,
+            ny,
+            start: vec![0; nx * ny + 1],
+            sorted: vec![0; idx.len()],
+        };
+        // Counting sort into cells, stable: indices stay ascending.
+        let cells: Vec<usize> = idx
+            .iter()
+            .map(|&i| {
+                let (cx, cy) = field.cell_of(p.pos[i]);
+                cy as usize * nx + cx as usize
+            })
+            .collect();
+        for &c in &cells {
+            field.start[c + 1] += 1;
+        }
+        for c in 0..nx * ny {
+            field.start[c + 1] += field.start[c];
+        }
+        let mut fill = field.start.clone();
+        for (&i, &c) in idx.iter().zip(&cells) {
+            field.sorted[fill[c]] = i;
+            fill[c] += 1;
+        }
+        field
+    }
+
+    /// The cell holding `x`, clamped to the grid.
+    fn cell_of(&self, x: Vec2) -> (i64, i64) {
+        let c = |v: f64, lo: f64, n: usize| (((v - lo) / self.cell).floor() as i64).clamp(0, n as i64 - 1);
+        (c(x.x, self.origin.x, self.nx), c(x.y, self.origin.y, self.ny))
+    }
+
+    /// The particles within `radius` of `point`, ascending.
+    fn near(&self, point: Vec2, radius: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        if self.sorted.is_empty() {
+            return out;
+        }
+        let reach = Vec2::new(radius, radius);
+        let (x0, y0) = self.cell_of(point - reach);
+        let (x1, y1) = self.cell_of(point + reach);
+        let r2max = radius * radius;
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                let c = cy as usize * self.nx + cx as usize;
+                for &i in &self.sorted[self.start[c]..self.start[c + 1]] {
+                    if (self.particles.pos[i] - point).norm_squared() < r2max {
+                        out.push(i);
+                    }
+                }
+            }
+        }
+        // Sum in particle order, as a scan of every particle would.
+        out.sort_unstable();
+        out
+    }
+
+    /// Pressure at `point` (Pa) from the particles within `radius` (m),
+    /// weighted by the quartic spline w(r) = 1 − 6q² + 8q³ − 3q⁴,
+    /// q = r / radius (`docs/method.md` §2.2).
+    ///
+    /// - [`PressureEstimator::KernelAverage`]: Σ w_j p_j / Σ w_j.
+    /// - [`PressureEstimator::LinearFit`]: the weighted least-squares plane
+    ///   p ≈ a + b (x − x_p) + c (y − y_p); returns a. Falls back to the
+    ///   kernel average when the neighbourhood cannot fix a plane (fewer
+    ///   than three non-collinear particles).
+    ///
+    /// None when no particle is within `radius`.
+    pub fn at(&self, point: Vec2, radius: f64, estimator: PressureEstimator) -> Option<f64> {
+        let p = self.particles;
+        // Moments of w, w·dx, w·dy (dx, dy scaled by the radius).
+        let mut m = Matrix3::<f64>::zeros();
+        let mut rhs = Vector3::<f64>::zeros();
+        for i in self.near(point, radius) {
+            let d = p.pos[i] - point;
+            let w = Kernel::QuarticSpline.weight(d.norm_squared().sqrt(), radius);
+            let basis = [1.0, d.x / radius, d.y / radius];
+            for a in 0..3 {
+                rhs[a] += w * basis[a] * p.pressure[i];
+                for b in 0..3 {
+                    m[(a, b)] += w * basis[a] * basis[b];
+                }
+            }
+        }
+        let sum_w = m[(0, 0)];
+        if sum_w <= 0.0 {
+            return None;
+        }
+        let average = rhs[0] / sum_w;
+        match estimator {
+            PressureEstimator::KernelAverage => Some(average),
+            PressureEstimator::LinearFit => {
+                let det = m.determinant();
+                if det.abs() <= 1e-9 * sum_w * sum_w * sum_w {
+                    return Some(average);
+                }
+                Some(cramer(&m, &rhs, det, 0))
+            }
+        }
+    }
+}
+
+/// Pressure at `point` (Pa) from the fluid and wall particles of `p` within
+/// `radius` (m): [`PressureField::at`] on a field built for this one point.
+pub fn pressure_at(
+    p: &Particles,
+    point: Vec2,
+    radius: f64,
+    estimator: PressureEstimator,
+) -> Option<f64> {
+    PressureField::new(p, radius).at(point, radius, estimator)
+}
+
+/// A pressure average over a time window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PressureAverage {
+    /// Window start, s.
+    pub from: f64,
+    /// Window end, s.
+    pub to: f64,
+    /// Time covered by steps with a value (less than to − from if the run
+    /// stopped early), s.
+    pub covered: f64,
+    /// Δt-weighted mean pressure, Pa.
+    pub mean_pa: f64,
+    /// mean_pa / hydrostatic_pa (when the hydrostatic pressure is > 0).
+    pub over_hydrostatic: Option<f64>,
+}
+
+/// One row of a pressure series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PressureSample {
+    /// Time, s.
+    pub time: f64,
+    /// Pressure, Pa.
+    pub pressure: f64,
+}
+
+impl Row for PressureSample {
+    fn values(&self) -> Vec<f64> {
+        vec![self.time, self.pressure]
+    }
+}
+
+/// The pressure probe: `NAME.csv` (time, p) and the Δt-weighted mean over
+/// its window.
+pub(super) struct PressureProbe {
+    name: String,
+    point: [f64; 2],
+    /// Radius of the weight, m.
+    radius: f64,
+    estimator: PressureEstimator,
+    window: Option<[f64; 2]>,
+    hydrostatic: f64,
+    series: Recorded<PressureSample>,
+    /// (Σ p Δt, Σ Δt) inside the averaging window.
+    sum: (f64, f64),
+}
+
+impl PressureProbe {
+    pub(super) fn new(
+        name: &str,
+        point: [f64; 2],
+        radius: f64,
+        estimator: PressureEstimator,
+        window: Option<[f64; 2]>,
+        ctx: &Context,
+        out: &mut Outputs<'_>,
+    ) -> Result<Self, OutputError> {
+        let writer = out.series(
+            &format!("{name}.csv"),
+            &[
+                &ctx.head,
+                &format!(
+                    "pressure at ({}, {}) m: {} of fluid and wall particles within {radius} l0 (quartic spline weight)",
+                    point[0],
+                    point[1],
+                    match estimator {
+                        PressureEstimator::KernelAverage => "kernel-weighted average",
+                        PressureEstimator::LinearFit => "weighted least-squares linear fit",
+                    }
+                ),
+            ],
+            &[("time", "s"), ("pressure", "Pa")],
+        )?;
+        Ok(Self {
+            name: name.to_owned(),
+            point,
+            radius: radius * ctx.l0,
+            estimator,
+            window,
+            hydrostatic: ctx.rho_g * (ctx.still_level - point[1]).max(0.0),
+            series: Recorded::new(writer),
+            sum: (0.0, 0.0),
+        })
+    }
+
+    fn value(&self, frame: &mut Frame<'_>) -> Option<f64> {
+        let point = Vec2::new(self.point[0], self.point[1]);
+        frame
+            .pressure_field()
+            .at(point, self.radius, self.estimator)
+    }
+}
+
+impl Probe for PressureProbe {
+    fn after_step(
+        &mut self,
+        frame: &mut Frame<'_>,
+        t0: f64,
+        _out: &mut Outputs<'_>,
+    ) -> Result<(), OutputError> {
+        let Some([from, to]) = self.window else {
+            return Ok(());
+        };
+        // Steps ending inside the window, weighted by the part of Δt
+        // inside it.
+        let t = frame.time();
+        let w = (t.min(to) - t0.max(from)).max(0.0);
+        if w > 0.0 && t > from {
+            if let Some(v) = self.value(frame) {
+                self.sum.0 += v * w;
+                self.sum.1 += w;
+            }
+        }
+        Ok(())
+    }
+
+    fn sample(&mut self, frame: &mut Frame<'_>) -> Result<(), OutputError> {
+        match self.value(frame) {
+            Some(pressure) => self.series.push(PressureSample {
+                time: frame.time(),
+                pressure,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    fn summary(&self) -> ProbeSummary {
+        let hydrostatic = self.hydrostatic;
+        let average = self.window.map(|[from, to]| {
+            let (sum, covered) = self.sum;
+            let mean = if covered > 0.0 { sum / covered } else { 0.0 };
+            PressureAverage {
+                from,
+                to,
+                covered,
+                mean_pa: mean,
+                over_hydrostatic: (hydrostatic > 0.0 && covered > 0.0).then(|| mean / hydrostatic),
+            }
+        });
+        ProbeSummary::Pressure {
+            name: self.name.clone(),
+            point: self.point,
+            hydrostatic_pa: hydrostatic,
+            last_pa: self.series.last().map(|s| s.pressure),
+            average,
+        }
+    }
+
+    fn into_record(self: Box<Self>) -> ProbeRecord {
+        ProbeRecord::Pressure {
+            name: self.name,
+            samples: self.series.into_rows(),
+        }
+    }
+}

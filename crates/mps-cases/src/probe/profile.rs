@@ -1,0 +1,158 @@
+//! The free-surface profile probe (`docs/method.md` §8): η(x) of the main
+//! body at listed times, one CSV per time.
+
+use serde::Serialize;
+
+use super::listed::{lerp, Interpolate, ListedTimes};
+use super::{Frame, Outputs, Probe, ProbeRecord, ProbeSummary, SurfacePoint};
+use crate::output::OutputError;
+
+/// A profile written at one time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProfileAt {
+    /// Time, s.
+    pub time: f64,
+    /// CSV file (relative to the output directory).
+    pub file: String,
+    /// Columns in the profile.
+    pub columns: usize,
+}
+
+/// A profile at one time, as written to its CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileSample {
+    /// Time, s.
+    pub time: f64,
+    /// The columns, by increasing x.
+    pub points: Vec<SurfacePoint>,
+}
+
+/// Profiles are merged by column; a column present on one side only keeps
+/// its value.
+impl Interpolate for Vec<SurfacePoint> {
+    fn interpolate(a: Self, b: Self, s: f64) -> Self {
+        let mut out: Vec<SurfacePoint> = Vec::with_capacity(a.len().max(b.len()));
+        let (mut i, mut j) = (0, 0);
+        let key = |p: &SurfacePoint, l0: f64| (p.x / l0).round() as i64;
+        let l0 = a
+            .windows(2)
+            .chain(b.windows(2))
+            .map(|w| w[1].x - w[0].x)
+            .fold(f64::INFINITY, f64::min);
+        let l0 = if l0.is_finite() && l0 > 0.0 { l0 } else { 1.0 };
+        while i < a.len() || j < b.len() {
+            match (a.get(i), b.get(j)) {
+                (Some(pa), Some(pb)) if key(pa, l0) == key(pb, l0) => {
+                    out.push(SurfacePoint {
+                        x: pa.x,
+                        eta: lerp(pa.eta, pb.eta, s),
+                    });
+                    i += 1;
+                    j += 1;
+                }
+                (Some(pa), Some(pb)) if key(pa, l0) < key(pb, l0) => {
+                    out.push(*pa);
+                    i += 1;
+                }
+                (Some(_), Some(pb)) => {
+                    out.push(*pb);
+                    j += 1;
+                }
+                (Some(pa), None) => {
+                    out.push(*pa);
+                    i += 1;
+                }
+                (None, Some(pb)) => {
+                    out.push(*pb);
+                    j += 1;
+                }
+                (None, None) => break,
+            }
+        }
+        out
+    }
+}
+
+/// The profile probe: `NAME_tT.TTTT.csv` (x, η) at each listed time.
+pub(super) struct ProfileProbe {
+    name: String,
+    listed: ListedTimes<Vec<SurfacePoint>>,
+    written: Vec<ProfileAt>,
+    profiles: Vec<ProfileSample>,
+}
+
+impl ProfileProbe {
+    pub(super) fn new(name: &str, times: &[f64]) -> Self {
+        Self {
+            name: name.to_owned(),
+            listed: ListedTimes::new(times),
+            written: Vec::new(),
+            profiles: Vec::new(),
+        }
+    }
+
+    fn write(
+        &mut self,
+        frame: &Frame<'_>,
+        values: Vec<(f64, Vec<SurfacePoint>)>,
+        out: &mut Outputs<'_>,
+    ) -> Result<(), OutputError> {
+        for (time, points) in values {
+            let file = format!("{}_t{time:.4}.csv", self.name);
+            out.table(
+                &file,
+                &[
+                    &format!("scene {}, free-surface profile at t = {time} s (interpolated between the two steps around it)", frame.ctx().scene_name),
+                    "eta: top of each lattice column (width l0) of the main fluid body, above the still-water level",
+                    &format!("still-water level of the lattice: y = {} m", frame.ctx().still_level),
+                ],
+                &[("x", "m"), ("eta", "m")],
+                points.iter().map(|pt| vec![pt.x, pt.eta]),
+            )?;
+            self.written.push(ProfileAt {
+                time,
+                file,
+                columns: points.len(),
+            });
+            self.profiles.push(ProfileSample { time, points });
+        }
+        Ok(())
+    }
+}
+
+impl Probe for ProfileProbe {
+    fn start(&mut self, frame: &mut Frame<'_>, out: &mut Outputs<'_>) -> Result<(), OutputError> {
+        let t = frame.time();
+        let v = self.listed.reached(t, || frame.profile());
+        self.write(frame, v, out)
+    }
+
+    fn before_step(&mut self, frame: &mut Frame<'_>, end: f64) {
+        self.listed.before_step(end, || frame.profile());
+    }
+
+    fn after_step(
+        &mut self,
+        frame: &mut Frame<'_>,
+        t0: f64,
+        out: &mut Outputs<'_>,
+    ) -> Result<(), OutputError> {
+        let t = frame.time();
+        let v = self.listed.after_step(t0, t, || frame.profile());
+        self.write(frame, v, out)
+    }
+
+    fn summary(&self) -> ProbeSummary {
+        ProbeSummary::Profile {
+            name: self.name.clone(),
+            at: self.written.clone(),
+        }
+    }
+
+    fn into_record(self: Box<Self>) -> ProbeRecord {
+        ProbeRecord::Profile {
+            name: self.name,
+            profiles: self.profiles,
+        }
+    }
+}

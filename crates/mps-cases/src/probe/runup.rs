@@ -1,0 +1,150 @@
+//! The run-up gauge (`docs/method.md` §8): the highest water on a tank
+//! wall, and its maximum over every step.
+
+use mps_core::Particles;
+
+use super::{Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
+use crate::output::OutputError;
+use crate::scene::WallSide;
+
+/// Wall run-up: the highest y of the particles `selection` (typically
+/// [`super::main_body`]) whose distance from the wall column x = `wall_x` is
+/// at most `band` (m; ~1.5 l0 takes the wall-adjacent fluid column), minus
+/// `still_level`, m. None when no particle is in the band.
+pub fn runup(
+    p: &Particles,
+    selection: &[usize],
+    wall_x: f64,
+    band: f64,
+    still_level: f64,
+) -> Option<f64> {
+    selection
+        .iter()
+        .filter(|&&i| (p.pos[i].x - wall_x).abs() <= band)
+        .map(|&i| p.pos[i].y)
+        .max_by(f64::total_cmp)
+        .map(|y| y - still_level)
+}
+
+/// One row of a run-up series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunupSample {
+    /// Time, s.
+    pub time: f64,
+    /// Run-up R above still water, m.
+    pub runup: f64,
+    /// Largest R of every step so far, m.
+    pub max_runup: f64,
+}
+
+impl Row for RunupSample {
+    fn values(&self) -> Vec<f64> {
+        vec![self.time, self.runup, self.max_runup]
+    }
+}
+
+/// The run-up gauge: `NAME.csv` (time, R, max R) and the maximum over
+/// every step.
+pub(super) struct RunupProbe {
+    name: String,
+    wall: WallSide,
+    wall_x: f64,
+    /// Band width, m.
+    band: f64,
+    still_level: f64,
+    depth: f64,
+    series: Recorded<RunupSample>,
+    /// (time, R) of the largest run-up so far.
+    max: Option<(f64, f64)>,
+}
+
+impl RunupProbe {
+    pub(super) fn new(
+        name: &str,
+        wall: WallSide,
+        wall_x: f64,
+        band: f64,
+        ctx: &Context,
+        out: &mut Outputs<'_>,
+    ) -> Result<Self, OutputError> {
+        let side = match wall {
+            WallSide::Left => "left",
+            WallSide::Right => "right",
+        };
+        let writer = out.series(
+            &format!("{name}.csv"),
+            &[
+                &ctx.head,
+                &format!(
+                    "run-up on the {side} wall (x = {wall_x} m): highest main-body fluid particle within {band} l0 of the wall; max_runup over every step so far"
+                ),
+                &ctx.level_note,
+            ],
+            &[("time", "s"), ("runup", "m"), ("max_runup", "m")],
+        )?;
+        Ok(Self {
+            name: name.to_owned(),
+            wall,
+            wall_x,
+            band: band * ctx.l0,
+            still_level: ctx.still_level,
+            depth: ctx.depth,
+            series: Recorded::new(writer),
+            max: None,
+        })
+    }
+
+    /// The run-up of the frame, folded into the maximum.
+    fn update(&mut self, frame: &mut Frame<'_>) -> Option<f64> {
+        let p = frame.particles();
+        let r = runup(p, frame.body(), self.wall_x, self.band, self.still_level)?;
+        if self.max.is_none_or(|m| r > m.1) {
+            self.max = Some((frame.time(), r));
+        }
+        Some(r)
+    }
+}
+
+impl Probe for RunupProbe {
+    fn after_step(
+        &mut self,
+        frame: &mut Frame<'_>,
+        _t0: f64,
+        _out: &mut Outputs<'_>,
+    ) -> Result<(), OutputError> {
+        self.update(frame);
+        Ok(())
+    }
+
+    fn sample(&mut self, frame: &mut Frame<'_>) -> Result<(), OutputError> {
+        let Some(r) = self.update(frame) else {
+            return Ok(());
+        };
+        let max = self.max.map_or(r, |m| m.1);
+        self.series.push(RunupSample {
+            time: frame.time(),
+            runup: r,
+            max_runup: max,
+        })
+    }
+
+    fn summary(&self) -> ProbeSummary {
+        ProbeSummary::Runup {
+            name: self.name.clone(),
+            wall: self.wall,
+            max_m: self.max.map(|m| m.1),
+            max_over_depth: self
+                .max
+                .filter(|_| self.depth > 0.0)
+                .map(|m| m.1 / self.depth),
+            time_of_max: self.max.map(|m| m.0),
+        }
+    }
+
+    fn into_record(self: Box<Self>) -> ProbeRecord {
+        ProbeRecord::Runup {
+            name: self.name,
+            samples: self.series.into_rows(),
+        }
+    }
+}
