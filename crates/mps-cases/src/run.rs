@@ -38,10 +38,10 @@ use mps_core::{ConfigError, Simulation, StepError, StepRecord};
 use serde::Serialize;
 
 use crate::output::{write_vtp, OutputError, SnapshotWriter};
+use crate::probe::{self, Context, Counts, Frame, GlobalProbe, GlobalSample, Outputs, Probe};
 pub use crate::probe::{
     CrestAt, FrontAt, GlobalSummary, PressureAverage, ProbeRecord, ProbeSummary, ProfileAt,
 };
-use crate::probe::{self, Context, Counts, Frame, GlobalProbe, GlobalSample, Outputs, Probe};
 use crate::scene::{Scene, SceneError, Warning};
 
 /// Where a run is, passed to the progress callback after every step.

@@ -3,9 +3,11 @@
 
 use std::path::Path;
 
+use mps_cases::probe::{pressure_at, ProbeRecord};
 use mps_cases::run::{run, RunError, RunOptions};
+use mps_cases::scene::PressureEstimator;
 use mps_cases::Scene;
-use mps_core::StepError;
+use mps_core::{Simulation, StepError, StepRecord, Vec2};
 
 /// A coarse, quick solitary wave (a few hundred fluid particles).
 const WAVE: &str = r#"
@@ -55,6 +57,19 @@ times = [0.03]
 sample_interval = 0.02
 snapshot_interval = 0.03
 "#;
+
+/// The header of `global.csv`.
+const GLOBAL_HEADER: [&str; 9] = [
+    "time_s",
+    "dt_s",
+    "courant",
+    "ppe_iterations",
+    "fluid",
+    "surface",
+    "max_speed_m/s",
+    "kinetic_energy_J/m",
+    "potential_energy_J/m",
+];
 
 fn scene(sets: &[&str]) -> Scene {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -117,20 +132,7 @@ fn a_run_writes_series_snapshots_and_summary() {
     assert_eq!(j["steps"].as_u64().unwrap() as usize, sum.steps);
 
     // Series: a row at 0, at the sampling times, and at the end.
-    let g = rows(
-        &out.join("global.csv"),
-        &[
-            "time_s",
-            "dt_s",
-            "courant",
-            "ppe_iterations",
-            "fluid",
-            "surface",
-            "max_speed_m/s",
-            "kinetic_energy_J/m",
-            "potential_energy_J/m",
-        ],
-    );
+    let g = rows(&out.join("global.csv"), &GLOBAL_HEADER);
     assert_eq!(g[0][0], 0.0);
     assert!(g.len() >= 4, "{g:?}");
     assert_eq!(g.last().unwrap()[0], sum.simulated_time_s);
@@ -180,6 +182,113 @@ fn a_run_writes_series_snapshots_and_summary() {
     );
     assert!(avg["mean_pa"].as_f64().unwrap() > 0.0);
     assert_eq!(probes[4]["at"][0]["time"], 0.03);
+}
+
+#[test]
+fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scene(&[]);
+    let plain = run(
+        &s,
+        RunOptions {
+            out_dir: Some(dir.path().join("plain")),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut steps = Vec::new();
+    let mut bed = Vec::new();
+    let mut observer = |sim: &Simulation, rec: &StepRecord| {
+        assert_eq!(sim.time(), rec.time);
+        steps.push(rec.step);
+        // The scene's pressure probe "bed", read from the particles.
+        let at = Vec2::new(1.5, 0.0);
+        bed.push(pressure_at(
+            &sim.particles,
+            at,
+            2.5 * 0.05,
+            PressureEstimator::LinearFit,
+        ));
+    };
+    let out = dir.path().join("observed");
+    let observed = run(
+        &s,
+        RunOptions {
+            out_dir: Some(out.clone()),
+            observer: Some(&mut observer),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // Observing changes nothing, and sees every accepted step once.
+    assert_eq!(plain.global, observed.global);
+    assert_eq!(plain.probes, observed.probes);
+    assert_eq!(plain.summary.probes, observed.summary.probes);
+    assert_eq!(steps, (1..=observed.summary.steps).collect::<Vec<_>>());
+
+    // The typed series are the CSV rows, bit for bit.
+    let g = rows(&out.join("global.csv"), &GLOBAL_HEADER);
+    let typed: Vec<Vec<f64>> = observed
+        .global
+        .iter()
+        .map(|r| {
+            vec![
+                r.time,
+                r.dt,
+                r.courant,
+                r.ppe_iterations as f64,
+                r.counts.fluid as f64,
+                r.surface as f64,
+                r.max_speed,
+                r.kinetic_energy,
+                r.potential_energy,
+            ]
+        })
+        .collect();
+    assert_eq!(g, typed);
+    let names: Vec<&str> = observed.probes.iter().map(|p| p.name()).collect();
+    assert_eq!(names, ["crest", "profile", "runup", "bed", "front"]);
+    for record in &observed.probes {
+        let name = record.name();
+        let csv = |header: &[&str]| rows(&out.join(format!("{name}.csv")), header);
+        match record {
+            ProbeRecord::Crest { samples, .. } => {
+                let typed: Vec<Vec<f64>> = samples
+                    .iter()
+                    .map(|c| vec![c.time, c.x, c.height])
+                    .collect();
+                assert_eq!(csv(&["time_s", "crest_x_m", "crest_height_m"]), typed);
+            }
+            ProbeRecord::Runup { samples, .. } => {
+                let typed: Vec<Vec<f64>> = samples
+                    .iter()
+                    .map(|r| vec![r.time, r.runup, r.max_runup])
+                    .collect();
+                assert_eq!(csv(&["time_s", "runup_m", "max_runup_m"]), typed);
+            }
+            ProbeRecord::Pressure { samples, .. } => {
+                let typed: Vec<Vec<f64>> =
+                    samples.iter().map(|p| vec![p.time, p.pressure]).collect();
+                assert_eq!(csv(&["time_s", "pressure_Pa"]), typed);
+                // The last row is the last step's state, as the observer saw it.
+                assert_eq!(samples.last().map(|p| p.pressure), *bed.last().unwrap());
+            }
+            ProbeRecord::SurgeFront { samples, .. } => {
+                let typed: Vec<Vec<f64>> = samples.iter().map(|f| vec![f.time, f.x]).collect();
+                assert_eq!(csv(&["time_s", "front_x_m"]), typed);
+            }
+            ProbeRecord::Profile { profiles, .. } => {
+                let times: Vec<f64> = profiles.iter().map(|p| p.time).collect();
+                assert_eq!(times, [0.02, 0.06]);
+                for p in profiles {
+                    let file = out.join(format!("{name}_t{:.4}.csv", p.time));
+                    let typed: Vec<Vec<f64>> = p.points.iter().map(|s| vec![s.x, s.eta]).collect();
+                    assert_eq!(rows(&file, &["x_m", "eta_m"]), typed);
+                }
+            }
+        }
+    }
+    assert!(observed.probe("bed").is_some() && observed.probe("nope").is_none());
 }
 
 #[test]
@@ -246,20 +355,7 @@ fn a_failed_run_leaves_a_valid_summary_and_csvs() {
     );
     assert_eq!(crest.len(), 1);
     assert_eq!(crest[0][0], 0.0);
-    rows(
-        &dir.path().join("global.csv"),
-        &[
-            "time_s",
-            "dt_s",
-            "courant",
-            "ppe_iterations",
-            "fluid",
-            "surface",
-            "max_speed_m/s",
-            "kinetic_energy_J/m",
-            "potential_energy_J/m",
-        ],
-    );
+    rows(&dir.path().join("global.csv"), &GLOBAL_HEADER);
     // The state at the failure is kept for diagnosis.
     assert!(dir.path().join("failure.vtp").exists());
     let files: Vec<&str> = j["files"]

@@ -4,12 +4,13 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
-use super::listed::{lerp, Interpolate, ListedTimes};
+use super::listed::{lerp, Interpolate};
+use super::tracker::{Measure, Tracker};
 use super::{
-    cramer, Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row,
-    SurfacePoint,
+    cramer, Context, Frame, Outputs, ProbeRecord, ProbeSummary, Recorded, Row, SurfacePoint,
 };
 use crate::output::OutputError;
+use crate::scene::ProbeSpec;
 
 /// The crest of a wave.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -38,16 +39,6 @@ pub struct CrestAt {
     pub x: f64,
     /// Crest height above still water, m.
     pub height: f64,
-}
-
-impl CrestAt {
-    fn new(time: f64, c: Crest) -> Self {
-        Self {
-            time,
-            x: c.x,
-            height: c.height,
-        }
-    }
 }
 
 impl Row for CrestAt {
@@ -199,108 +190,54 @@ pub fn crest_fit(profile: &[SurfacePoint], l0: f64, half_width: usize) -> Option
     })
 }
 
-/// The fit of [`crest_fit`] with the probe's window.
-#[derive(Clone, Copy)]
-struct Fit {
+/// The crest tracker's measure: [`crest_fit`] with the probe's window.
+pub(super) struct CrestFit {
     l0: f64,
     window: usize,
 }
 
-impl Fit {
-    fn of(self, frame: &mut Frame<'_>) -> Option<Crest> {
+/// The crest tracker of `spec` (window `window`): `NAME.csv` (time, crest
+/// x, crest height) and the crest at listed times.
+pub(super) fn probe(
+    spec: &ProbeSpec,
+    window: usize,
+    ctx: &Context,
+    out: &mut Outputs<'_>,
+) -> Result<Tracker<CrestFit>, OutputError> {
+    let writer = out.series(
+        &format!("{}.csv", spec.name()),
+        &[
+            &ctx.head,
+            "crest tracker: top of each lattice column of the main fluid body; crest = vertex of the least-squares parabola over the columns around the highest running mean (probe::crest_fit)",
+            &ctx.level_note,
+        ],
+        &[("time", "s"), ("crest_x", "m"), ("crest_height", "m")],
+    )?;
+    let fit = CrestFit { l0: ctx.l0, window };
+    Ok(Tracker::new(spec, fit, Recorded::new(writer)))
+}
+
+impl Measure for CrestFit {
+    type Value = Crest;
+    type Row = CrestAt;
+
+    fn measure(&self, frame: &mut Frame<'_>) -> Option<Crest> {
         crest_fit(&frame.profile(), self.l0, self.window)
     }
-}
 
-/// The crest tracker: `NAME.csv` (time, crest x, crest height) and the
-/// crest at listed times.
-pub(super) struct CrestProbe {
-    name: String,
-    fit: Fit,
-    series: Recorded<CrestAt>,
-    listed: ListedTimes<Option<Crest>>,
-    at: Vec<CrestAt>,
-}
-
-impl CrestProbe {
-    pub(super) fn new(
-        name: &str,
-        window: usize,
-        times: &[f64],
-        ctx: &Context,
-        out: &mut Outputs<'_>,
-    ) -> Result<Self, OutputError> {
-        let writer = out.series(
-            &format!("{name}.csv"),
-            &[
-                &ctx.head,
-                "crest tracker: top of each lattice column of the main fluid body; crest = vertex of the least-squares parabola over the columns around the highest running mean (probe::crest_fit)",
-                &ctx.level_note,
-            ],
-            &[("time", "s"), ("crest_x", "m"), ("crest_height", "m")],
-        )?;
-        Ok(Self {
-            name: name.to_owned(),
-            fit: Fit { l0: ctx.l0, window },
-            series: Recorded::new(writer),
-            listed: ListedTimes::new(times),
-            at: Vec::new(),
-        })
-    }
-
-    fn record(&mut self, values: Vec<(f64, Option<Crest>)>) {
-        self.at.extend(
-            values
-                .into_iter()
-                .filter_map(|(t, c)| c.map(|c| CrestAt::new(t, c))),
-        );
-    }
-}
-
-impl Probe for CrestProbe {
-    fn start(&mut self, frame: &mut Frame<'_>, _out: &mut Outputs<'_>) -> Result<(), OutputError> {
-        let (fit, t) = (self.fit, frame.time());
-        let v = self.listed.reached(t, || fit.of(frame));
-        self.record(v);
-        Ok(())
-    }
-
-    fn before_step(&mut self, frame: &mut Frame<'_>, end: f64) {
-        let fit = self.fit;
-        self.listed.before_step(end, || fit.of(frame));
-    }
-
-    fn after_step(
-        &mut self,
-        frame: &mut Frame<'_>,
-        t0: f64,
-        _out: &mut Outputs<'_>,
-    ) -> Result<(), OutputError> {
-        let (fit, t) = (self.fit, frame.time());
-        let v = self.listed.after_step(t0, t, || fit.of(frame));
-        self.record(v);
-        Ok(())
-    }
-
-    fn sample(&mut self, frame: &mut Frame<'_>) -> Result<(), OutputError> {
-        match self.fit.of(frame) {
-            Some(c) => self.series.push(CrestAt::new(frame.time(), c)),
-            None => Ok(()),
+    fn row(time: f64, c: Crest) -> CrestAt {
+        CrestAt {
+            time,
+            x: c.x,
+            height: c.height,
         }
     }
 
-    fn summary(&self) -> ProbeSummary {
-        ProbeSummary::Crest {
-            name: self.name.clone(),
-            at: self.at.clone(),
-            last: self.series.last().copied(),
-        }
+    fn summary(name: String, at: Vec<CrestAt>, last: Option<CrestAt>) -> ProbeSummary {
+        ProbeSummary::Crest { name, at, last }
     }
 
-    fn into_record(self: Box<Self>) -> ProbeRecord {
-        ProbeRecord::Crest {
-            name: self.name,
-            samples: self.series.into_rows(),
-        }
+    fn record(name: String, samples: Vec<CrestAt>) -> ProbeRecord {
+        ProbeRecord::Crest { name, samples }
     }
 }

@@ -223,8 +223,18 @@ impl GlobalProbe {
     }
 
     /// One row of `global.csv` at the frame, `rec` being the last step.
-    pub fn sample(&mut self, frame: &Frame<'_>, rec: Option<&StepRecord>) -> Result<(), OutputError> {
-        let g = global(frame.particles(), frame.time(), self.mass, self.gravity, rec);
+    pub fn sample(
+        &mut self,
+        frame: &Frame<'_>,
+        rec: Option<&StepRecord>,
+    ) -> Result<(), OutputError> {
+        let g = global(
+            frame.particles(),
+            frame.time(),
+            self.mass,
+            self.gravity,
+            rec,
+        );
         self.series.push(g)
     }
 

@@ -21,6 +21,7 @@ mod pressure;
 mod profile;
 mod runup;
 mod surge_front;
+mod tracker;
 
 use std::path::Path;
 
@@ -84,11 +85,7 @@ pub fn build(
     out: &mut Outputs<'_>,
 ) -> Result<Box<dyn Probe>, OutputError> {
     Ok(match spec {
-        ProbeSpec::Crest {
-            name,
-            window,
-            times,
-        } => Box::new(crest::CrestProbe::new(name, *window, times, ctx, out)?),
+        ProbeSpec::Crest { window, .. } => Box::new(crest::probe(spec, *window, ctx, out)?),
         ProbeSpec::Runup { name, wall, band } => Box::new(runup::RunupProbe::new(
             name,
             *wall,
@@ -107,9 +104,7 @@ pub fn build(
         } => Box::new(pressure::PressureProbe::new(
             name, *point, *radius, *estimator, *average, ctx, out,
         )?),
-        ProbeSpec::SurgeFront { name, times } => {
-            Box::new(surge_front::SurgeFrontProbe::new(name, times, ctx, out)?)
-        }
+        ProbeSpec::SurgeFront { .. } => Box::new(surge_front::probe(spec, ctx, out)?),
     })
 }
 
@@ -207,7 +202,8 @@ impl<'a> Frame<'a> {
     /// The pressure-carrying particles binned in cells of l0.
     pub fn pressure_field(&mut self) -> &PressureField<'a> {
         let (p, l0) = (self.particles, self.ctx.l0);
-        self.pressure.get_or_insert_with(|| PressureField::new(p, l0))
+        self.pressure
+            .get_or_insert_with(|| PressureField::new(p, l0))
     }
 }
 

@@ -76,8 +76,13 @@ impl<'a> PressureField<'a> {
 
     /// The cell holding `x`, clamped to the grid.
     fn cell_of(&self, x: Vec2) -> (i64, i64) {
-        let c = |v: f64, lo: f64, n: usize| (((v - lo) / self.cell).floor() as i64).clamp(0, n as i64 - 1);
-        (c(x.x, self.origin.x, self.nx), c(x.y, self.origin.y, self.ny))
+        let c = |v: f64, lo: f64, n: usize| {
+            (((v - lo) / self.cell).floor() as i64).clamp(0, n as i64 - 1)
+        };
+        (
+            c(x.x, self.origin.x, self.nx),
+            c(x.y, self.origin.y, self.ny),
+        )
     }
 
     /// The particles within `radius` of `point`, ascending.

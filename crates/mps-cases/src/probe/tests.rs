@@ -216,8 +216,7 @@ fn pressure_probe_on_a_hydrostatic_field() {
     }
     // On the bed only the water above is seen (dummies are skipped):
     // the average reads low, the linear fit is exact.
-    let avg =
-        pressure_at(&p, Vec2::new(1.0, 0.0), r, PressureEstimator::KernelAverage).unwrap();
+    let avg = pressure_at(&p, Vec2::new(1.0, 0.0), r, PressureEstimator::KernelAverage).unwrap();
     let fit = pressure_at(&p, Vec2::new(1.0, 0.0), r, PressureEstimator::LinearFit).unwrap();
     assert!((fit - exact(0.0)).abs() < 1e-6, "{fit}");
     assert!(
@@ -268,4 +267,42 @@ fn energy_counts_and_global() {
     assert!((g.max_speed - 5.0).abs() < 1e-12);
     let g0 = global(&p, 0.0, 2.0, 10.0, None);
     assert_eq!((g0.dt, g0.ppe_iterations), (0.0, 0));
+}
+
+#[test]
+fn pressure_does_not_depend_on_the_cell_size_of_the_field() {
+    // A disordered hydrostatic field: the particles near a point, and the
+    // order they are summed in, must not depend on the grid.
+    let mut p = hydrostatic(1.0);
+    let mut seed: u64 = 7;
+    for i in 0..p.len() {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let jitter = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        p.pos[i] += Vec2::new(0.3 * L0 * jitter, -0.2 * L0 * jitter);
+        p.pressure[i] += 50.0 * jitter;
+    }
+    let r = 2.5 * L0;
+    for est in [
+        PressureEstimator::KernelAverage,
+        PressureEstimator::LinearFit,
+    ] {
+        for point in [
+            Vec2::new(1.03, 0.0),
+            Vec2::new(0.5, 0.47),
+            Vec2::new(-0.1, 0.2),
+        ] {
+            let want = pressure_at(&p, point, r, est);
+            assert!(want.is_some());
+            for cell in [0.3 * r, L0, 3.0 * r] {
+                let got = PressureField::new(&p, cell).at(point, r, est);
+                assert_eq!(
+                    got.map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "{est:?} {point:?} {cell}"
+                );
+            }
+        }
+    }
 }
