@@ -32,7 +32,7 @@ pub fn fluid(p: &Particles) -> Vec<usize> {
 pub fn fluid_groups(p: &Particles, link: f64) -> Vec<Vec<usize>> {
     let idx = fluid(p);
     // Also catches a NaN link: no pair is closer than it.
-    if idx.is_empty() || !(link > 0.0) {
+    if idx.is_empty() || link.is_nan() || link <= 0.0 {
         return idx.into_iter().map(|i| vec![i]).collect();
     }
     let pos: Vec<Vec2> = idx.iter().map(|&i| p.pos[i]).collect();
