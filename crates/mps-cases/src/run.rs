@@ -1,5 +1,8 @@
 //! Running a scene: build it, step [`mps_core::Simulation`] to the end time,
-//! sample the probes, write the outputs and `summary.json`.
+//! sample the probes ([`crate::probe`]), write the outputs and
+//! `summary.json`, and return the summary with every series as typed data
+//! ([`RunOutput`]). A caller can also watch the particle state after every
+//! step ([`RunOptions::observer`]).
 //!
 //! Files in the output directory:
 //!
