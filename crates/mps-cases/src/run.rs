@@ -39,7 +39,7 @@ use serde::Serialize;
 
 use crate::output::{write_vtp, OutputError, SeriesWriter, SnapshotWriter};
 use crate::probe::{self, Counts, Crest, SurfacePoint};
-use crate::scene::{PressureEstimator, ProbeSpec, Scene, SceneError, WallSide, Warning};
+use crate::scene::{Prepared, PressureEstimator, ProbeSpec, Scene, SceneError, WallSide, Warning};
 
 /// Where a run is, passed to the progress callback after every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -320,8 +320,17 @@ pub fn scene_hash(scene: &Scene) -> String {
 
 /// Runs `scene` to its end time (see the [module docs](self)).
 pub fn run(scene: &Scene, options: RunOptions<'_>) -> Result<Summary, RunError> {
-    let warnings = scene.validate()?;
-    let (particles, config) = scene.build()?;
+    run_prepared(scene.prepare()?, options)
+}
+
+/// Runs a scene that [`Scene::prepare`] checked and built.
+pub fn run_prepared(prepared: Prepared<'_>, options: RunOptions<'_>) -> Result<Summary, RunError> {
+    let Prepared {
+        scene,
+        particles,
+        config,
+        warnings,
+    } = prepared;
     let out_dir = options
         .out_dir
         .clone()

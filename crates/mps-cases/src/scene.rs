@@ -42,8 +42,7 @@ use std::path::{Path, PathBuf};
 
 use mps_core::geometry::{dummy_layers_for, Tank};
 use mps_core::{
-    Bounds, Collision, GradientForm, Kernel, Particles, PpeOptions, Radii, SolverConfig, TankWalls,
-    TimeStep, Vec2, Viscosity,
+    Bounds, ConfigError, Method, Particles, SolverConfig, TankWalls, TimeStep, ValidConfig, Vec2,
 };
 use serde::{Deserialize, Serialize};
 
@@ -52,11 +51,11 @@ use serde::{Deserialize, Serialize};
 ///
 /// The explicit predictor and the particle motion of MPS become unstable
 /// well before Cr = 1 (a particle would cross its neighbour's spacing in one
-/// step); 0.5 is the usual hard ceiling. SPEC §3 (the paper) recommends
+/// step); 0.5 is the usual hard ceiling. `docs/method.md` §3.6 (the paper) recommends
 /// Cr ≤ 0.1, so values above [`COURANT_RECOMMENDED`] pass with a warning.
 pub const COURANT_LIMIT: f64 = 0.5;
 
-/// Courant number above which validation warns (SPEC §3: Cr ≤ 0.1).
+/// Courant number above which validation warns (method §3.6: Cr ≤ 0.1).
 pub const COURANT_RECOMMENDED: f64 = 0.1;
 
 /// Fewest particle spacings per wave height, column width or height, and
@@ -147,7 +146,7 @@ pub enum InitialCondition {
     /// Water at rest, 0 < y ≤ h across the tank.
     #[default]
     StillWater,
-    /// A solitary wave (SPEC §4): η(x) = H / cosh²((x − x0) / sqrt(4h³/(3H))),
+    /// A solitary wave (method §6): η(x) = H / cosh²((x − x0) / sqrt(4h³/(3H))),
     /// fluid in 0 < y ≤ h + η(x), horizontal velocity uniform over the depth
     /// (see [`SolitaryVelocity`]), v = 0.
     SolitaryWave {
@@ -170,7 +169,7 @@ pub enum InitialCondition {
     },
 }
 
-/// Horizontal velocity of the solitary-wave initial condition (SPEC §4).
+/// Horizontal velocity of the solitary-wave initial condition (method §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum SolitaryVelocity {
@@ -184,52 +183,22 @@ pub enum SolitaryVelocity {
 }
 
 /// Resolution, method choices and run length.
+///
+/// Not `deny_unknown_fields` (serde cannot combine it with `flatten`): the
+/// scene's reader refuses unknown keys itself (see [`Scene::from_toml_str`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct Numerics {
     /// Initial particle spacing l0, m (required): the one resolution knob.
     pub particle_spacing: f64,
     /// End of the run, s (required, > 0).
     pub end_time: f64,
-    /// Weight function. Default `"quartic_spline"` (SPEC §2).
-    #[serde(default)]
-    pub kernel: Kernel,
-    /// Radii of influence, in units of l0 (both fields required when the
-    /// table is given). Default 3.1 and 3.1.
-    #[serde(default)]
-    pub radii: Radii,
-    /// Viscosity model. Default `{ kind = "none" }` (inviscid); the paper's
-    /// eddy viscosity is `{ kind = "constant_eddy", nu_t = 0.002 }` (m²/s).
-    #[serde(default)]
-    pub viscosity: Viscosity,
-    /// Free-surface threshold β (n* < β n0 is surface), dimensionless.
-    /// Default 0.97 (SPEC §3).
-    #[serde(default = "default_beta")]
-    pub surface_beta: f64,
-    /// Collision model. Default Koshizuka (1998), distance 0.5 l0,
-    /// restitution 0.2.
-    #[serde(default)]
-    pub collision: Collision,
-    /// Time-step rule. Default adaptive, Cr = 0.1, Δt_max derived.
-    #[serde(default)]
-    pub time_step: TimeStepSpec,
-    /// Pressure solve. Default mps-core's: number-density source (SPEC §3),
-    /// CG preconditioned by smoothed-aggregation multigrid, tolerance 1e-8,
-    /// negative pressures clamped,
-    /// relaxation 1, no compressibility.
-    #[serde(default)]
-    pub ppe: PpeOptions,
-    /// Pressure-gradient form. Default `"minimum_value"` (SPEC §2).
-    #[serde(default)]
-    pub gradient: GradientForm,
-    /// Multiply the pressure gradient by the inverse moment matrix (Khayyer
-    /// & Gotoh 2011), exact for linear fields at the free surface too.
-    /// Default false (SPEC §2 as written).
-    #[serde(default)]
-    pub gradient_correction: bool,
-    /// Neighbour-list skin, in units of l0. Default 0.2.
-    #[serde(default = "default_skin")]
-    pub skin: f64,
+    /// Kernel, radii, viscosity, surface threshold, collision, time step,
+    /// pressure solve, gradient and skin, as keys of this table; each
+    /// default is [`Method::default`]'s. The time step's `max_dt` defaults to
+    /// Cr l0 / sqrt(g h_max), h_max the highest initial water level (the
+    /// long-wave celerity there); a Cr above [`COURANT_LIMIT`] is an error.
+    #[serde(flatten)]
+    pub method: Method,
     /// Keep fluid on the inner side of the tank's wall rows as well
     /// ([`mps_core::TankWalls`]: the collision rule applied to the
     /// continuous faces, which extend upwards without limit). Default true;
@@ -239,64 +208,8 @@ pub struct Numerics {
     pub wall_faces: bool,
 }
 
-fn default_beta() -> f64 {
-    0.97
-}
 fn yes() -> bool {
     true
-}
-fn default_skin() -> f64 {
-    0.2
-}
-
-/// How Δt is chosen: [`mps_core::TimeStep`] with a derived Δt_max.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum TimeStepSpec {
-    /// Δt = min(Cr l0 / V_max, max_dt, c l0² / ν).
-    Adaptive {
-        /// Target Courant number Cr, dimensionless. Default 0.1 (SPEC §3);
-        /// above [`COURANT_LIMIT`] is an error.
-        #[serde(default = "default_courant")]
-        courant: f64,
-        /// Upper bound of Δt, s. Default Cr l0 / sqrt(g h_max), h_max the
-        /// highest initial water level (the long-wave celerity there).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        max_dt: Option<f64>,
-        /// Viscous coefficient c of Δt ≤ c l0² / ν. Default 0.125.
-        #[serde(default = "default_viscous_number")]
-        viscous_number: f64,
-    },
-    /// A constant Δt; the run stops when the Courant number exceeds
-    /// `max_courant`.
-    Fixed {
-        /// Δt, s (required).
-        dt: f64,
-        /// Courant number at which the run stops, dimensionless. Default
-        /// 0.5; above [`COURANT_LIMIT`] is an error.
-        #[serde(default = "default_max_courant")]
-        max_courant: f64,
-    },
-}
-
-impl Default for TimeStepSpec {
-    fn default() -> Self {
-        TimeStepSpec::Adaptive {
-            courant: default_courant(),
-            max_dt: None,
-            viscous_number: default_viscous_number(),
-        }
-    }
-}
-
-fn default_courant() -> f64 {
-    0.1
-}
-fn default_viscous_number() -> f64 {
-    0.125
-}
-fn default_max_courant() -> f64 {
-    0.5
 }
 
 /// A tank wall.
@@ -597,12 +510,20 @@ fn not_a_table(at: &[&str], part: &str) -> String {
 }
 
 /// The first key of `input` that `known` (the scene written back out, every
-/// field present) lacks: a key that deserialisation ignored. Serde does not
-/// enforce `deny_unknown_fields` on the unit variants of internally tagged
-/// enums (a `gamma` under `ppe.source = { kind = "number_density" }`, a
-/// `nu` under `viscosity = { kind = "none" }` pass silently), so every scene
-/// is checked this way too.
-fn unknown_key(input: &toml::Table, known: &toml::Table, at: &str) -> Option<String> {
+/// field present) lacks: a key that deserialisation ignored, as
+/// `(dotted path, the nearest known key at that level)`.
+///
+/// Serde cannot refuse these itself: `deny_unknown_fields` does not combine
+/// with the `flatten` of [`Numerics::method`], and it is not enforced on the
+/// variants of internally tagged enums (a `gamma` under `ppe.source = { kind
+/// = "number_density" }` passes silently). `serde_ignored` misses both as
+/// well (such keys are buffered, never handed to it as ignored), so every
+/// scene is compared with its serialisation instead.
+fn unknown_key(
+    input: &toml::Table,
+    known: &toml::Table,
+    at: &str,
+) -> Option<(String, Option<String>)> {
     for (k, v) in input {
         let path = if at.is_empty() {
             k.clone()
@@ -610,19 +531,19 @@ fn unknown_key(input: &toml::Table, known: &toml::Table, at: &str) -> Option<Str
             format!("{at}.{k}")
         };
         let Some(w) = known.get(k) else {
-            return Some(path);
+            return Some((path, nearest_key(k, known)));
         };
         match (v, w) {
             (toml::Value::Table(a), toml::Value::Table(b)) => {
-                if let Some(p) = unknown_key(a, b, &path) {
-                    return Some(p);
+                if let Some(found) = unknown_key(a, b, &path) {
+                    return Some(found);
                 }
             }
             (toml::Value::Array(a), toml::Value::Array(b)) => {
                 for (i, (x, y)) in a.iter().zip(b).enumerate() {
                     if let (toml::Value::Table(x), toml::Value::Table(y)) = (x, y) {
-                        if let Some(p) = unknown_key(x, y, &format!("{path}.{i}")) {
-                            return Some(p);
+                        if let Some(found) = unknown_key(x, y, &format!("{path}.{i}")) {
+                            return Some(found);
                         }
                     }
                 }
@@ -633,23 +554,79 @@ fn unknown_key(input: &toml::Table, known: &toml::Table, at: &str) -> Option<Str
     None
 }
 
-fn unknown_key_message(key: &str) -> String {
-    format!(
-        "unknown key `{key}`: no such field here (check the spelling, and that it belongs to the chosen `kind`)"
-    )
+/// The key of `known` closest to `key` (at most 2 edits, or one of them
+/// starts with the other), if any.
+fn nearest_key(key: &str, known: &toml::Table) -> Option<String> {
+    known
+        .keys()
+        .map(|k| (edit_distance(key, k), k))
+        .filter(|(d, k)| *d <= 2 || k.starts_with(key) || key.starts_with(k.as_str()))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, k)| k.clone())
+}
+
+/// Levenshtein distance of two short strings, in characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (diagonal + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            diagonal = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
+/// `Err` naming the first key of `input` that `scene` does not have.
+fn refuse_unknown_keys(input: &toml::Table, scene: &Scene) -> Result<(), String> {
+    let known = toml::Table::try_from(scene).expect("a scene serialises to TOML");
+    match unknown_key(input, &known, "") {
+        None => Ok(()),
+        Some((key, nearest)) => {
+            let hint = nearest.map_or(String::new(), |k| format!("did you mean `{k}`? "));
+            Err(format!(
+                "unknown key `{key}`: no such field here ({hint}check the spelling, and that it belongs to the chosen `kind`)"
+            ))
+        }
+    }
+}
+
+/// Deserialises a scene from TOML text and refuses keys it ignored.
+fn scene_from_text(text: &str) -> Result<Scene, toml::de::Error> {
+    let input: toml::Table = toml::from_str(text)?;
+    let scene: Scene = toml::from_str(text).map_err(|e| match method_key_error(&input) {
+        Some(message) => serde::de::Error::custom(message),
+        None => e,
+    })?;
+    refuse_unknown_keys(&input, &scene).map_err(serde::de::Error::custom)?;
+    Ok(scene)
 }
 
 /// Deserialises a scene from a table and refuses keys it ignored.
 fn scene_from_table(table: toml::Table) -> Result<Scene, String> {
-    let scene: Scene = table
-        .clone()
-        .try_into()
-        .map_err(|e: toml::de::Error| e.message().trim_end().to_owned())?;
-    let known = toml::Table::try_from(&scene).map_err(|e| e.to_string())?;
-    match unknown_key(&table, &known, "") {
-        Some(key) => Err(unknown_key_message(&key)),
-        None => Ok(scene),
-    }
+    let scene: Scene = table.clone().try_into().map_err(|e: toml::de::Error| {
+        method_key_error(&table).unwrap_or_else(|| e.message().trim_end().to_owned())
+    })?;
+    refuse_unknown_keys(&table, &scene)?;
+    Ok(scene)
+}
+
+/// The first `[numerics]` key whose value [`Method`] cannot take, and why:
+/// `flatten` buffers the table, so serde's own error does not name the key.
+fn method_key_error(input: &toml::Table) -> Option<String> {
+    let numerics = input.get("numerics")?.as_table()?;
+    numerics.iter().find_map(|(key, value)| {
+        let one = toml::Table::from_iter([(key.clone(), value.clone())]);
+        one.try_into::<Method>()
+            .err()
+            .map(|e| format!("`numerics.{key}`: {}", e.message().trim_end()))
+    })
 }
 
 impl Scene {
@@ -692,16 +669,7 @@ impl Scene {
             file: file.clone(),
             message: e.to_string().trim_end().to_owned(),
         };
-        let parsed = toml::from_str::<Scene>(text).and_then(|scene| {
-            // Keys that serde ignored inside tagged enums.
-            let input: toml::Table = toml::from_str(text)?;
-            let known = toml::Table::try_from(&scene).expect("a scene serialises to TOML");
-            match unknown_key(&input, &known, "") {
-                None => Ok(scene),
-                Some(key) => Err(serde::de::Error::custom(unknown_key_message(&key))),
-            }
-        });
-        match parsed {
+        match scene_from_text(text) {
             Ok(mut scene) => {
                 scene.source = source.map(Path::to_path_buf);
                 for spec in overrides {
@@ -759,7 +727,14 @@ impl Scene {
         let (key, value) = split_override(spec).map_err(err)?;
         let mut table = toml::Table::try_from(&*self).map_err(|e| err(e.to_string()))?;
         set_dotted(&mut table, key, value).map_err(err)?;
-        let mut scene = scene_from_table(table).map_err(|e| err(format!("`{key}`: {e}")))?;
+        let mut scene = scene_from_table(table).map_err(|e| {
+            // A message that starts with a key names it already.
+            err(if e.starts_with('`') {
+                e
+            } else {
+                format!("`{key}`: {e}")
+            })
+        })?;
         scene.source = self.source.take();
         *self = scene;
         Ok(())
@@ -777,7 +752,7 @@ impl Scene {
 
     /// Dummy layers behind each wall: [`dummy_layers_for`] the larger radius.
     pub fn dummy_layers(&self) -> usize {
-        let r = &self.numerics.radii;
+        let r = &self.numerics.method.radii;
         dummy_layers_for(r.number_density.max(r.laplacian))
     }
 
@@ -832,13 +807,13 @@ impl Scene {
     /// Δt_max of the adaptive step, s: as given, or Cr l0 / sqrt(g h_max).
     /// None for a fixed step.
     pub fn max_dt(&self) -> Option<f64> {
-        match self.numerics.time_step {
-            TimeStepSpec::Adaptive {
+        match self.numerics.method.time_step {
+            TimeStep::Adaptive {
                 courant, max_dt, ..
             } => Some(max_dt.unwrap_or_else(|| {
                 courant * self.spacing() / (self.fluid.gravity * self.max_initial_level()).sqrt()
             })),
-            TimeStepSpec::Fixed { .. } => None,
+            TimeStep::Fixed { .. } => None,
         }
     }
 
@@ -854,9 +829,7 @@ impl Scene {
     /// output directory): what a run records.
     pub fn resolved(&self) -> Scene {
         let mut s = self.clone();
-        if let TimeStepSpec::Adaptive { max_dt, .. } = &mut s.numerics.time_step {
-            *max_dt = self.max_dt();
-        }
+        s.numerics.method = self.resolved_method();
         s.domain.headroom = Some(self.headroom());
         s.output.directory = Some(self.output_dir());
         s
@@ -891,6 +864,12 @@ impl Scene {
     /// Checks every value; returns the warnings, or the first error. Each
     /// message names the file and the key, and says what to change.
     pub fn validate(&self) -> Result<Vec<Warning>, SceneError> {
+        self.checked().map(|(_, warnings)| warnings)
+    }
+
+    /// The one place a scene is checked: its own rules, then the solver's
+    /// ([`SolverConfig::validate`]), whose errors are named by scene key.
+    fn checked(&self) -> Result<(ValidConfig, Vec<Warning>), SceneError> {
         let mut v = Validator {
             file: self.file_label(),
             warnings: Vec::new(),
@@ -898,14 +877,11 @@ impl Scene {
         self.check(&mut v)?;
         self.check_time_step(&mut v)?;
         self.check_probes(&mut v)?;
-        let cfg = self.solver_config();
-        cfg.validate().map_err(|e| {
-            v.error(
-                format!("numerics.{}", e.field.split(' ').next().unwrap_or(e.field)),
-                e.message,
-            )
-        })?;
-        Ok(v.warnings)
+        let config = self
+            .solver_config()
+            .validate()
+            .map_err(|e| v.error(scene_key(&e), e.message))?;
+        Ok((config, v.warnings))
     }
 
     fn check(&self, v: &mut Validator) -> Result<(), SceneError> {
@@ -1157,8 +1133,8 @@ impl Scene {
     }
 
     fn check_time_step(&self, v: &mut Validator) -> Result<(), SceneError> {
-        match self.numerics.time_step {
-            TimeStepSpec::Adaptive {
+        match self.numerics.method.time_step {
+            TimeStep::Adaptive {
                 courant,
                 max_dt,
                 viscous_number,
@@ -1168,7 +1144,7 @@ impl Scene {
                     return Err(v.error(
                         "numerics.time_step.courant",
                         format!(
-                            "Cr = {courant} is above the stability limit {COURANT_LIMIT}; use at most {COURANT_LIMIT} (SPEC §3 recommends {COURANT_RECOMMENDED})"
+                            "Cr = {courant} is above the stability limit {COURANT_LIMIT}; use at most {COURANT_LIMIT} (docs/method.md §3.6 recommends {COURANT_RECOMMENDED})"
                         ),
                     ));
                 }
@@ -1176,7 +1152,7 @@ impl Scene {
                     v.warn(
                         "numerics.time_step.courant",
                         format!(
-                            "Cr = {courant} is above the recommended {COURANT_RECOMMENDED} (SPEC §3); expect noisier pressure"
+                            "Cr = {courant} is above the recommended {COURANT_RECOMMENDED} (docs/method.md §3.6); expect noisier pressure"
                         ),
                     );
                 }
@@ -1185,7 +1161,7 @@ impl Scene {
                 }
                 v.positive("numerics.time_step.viscous_number", viscous_number, "")?;
             }
-            TimeStepSpec::Fixed { dt, max_courant } => {
+            TimeStep::Fixed { dt, max_courant } => {
                 v.positive("numerics.time_step.dt", dt, "s")?;
                 v.positive("numerics.time_step.max_courant", max_courant, "")?;
                 if max_courant > COURANT_LIMIT {
@@ -1311,54 +1287,61 @@ impl Scene {
         Ok(())
     }
 
-    /// The solver options of this scene: [`SolverConfig::water`] with every
-    /// numerics and fluid field applied, bounds = the tank box (wall and
+    /// The solver options of this scene: the fluid, l0, the numerics'
+    /// [`Method`] with Δt_max resolved ([`Scene::max_dt`]), the tank faces
+    /// unless `wall_faces = false`, and bounds = the tank box (wall and
     /// dummy layers included) up to `wall_height + headroom`.
     pub fn solver_config(&self) -> SolverConfig {
         let l0 = self.spacing();
-        let n = &self.numerics;
-        let mut cfg = SolverConfig::water(l0, self.max_dt().unwrap_or(1.0));
-        cfg.density = self.fluid.density;
-        cfg.gravity = self.fluid.gravity;
-        cfg.kernel = n.kernel;
-        cfg.radii = n.radii;
-        cfg.viscosity = n.viscosity;
-        cfg.surface_beta = n.surface_beta;
-        cfg.collision = n.collision;
-        cfg.time_step = match n.time_step {
-            TimeStepSpec::Adaptive {
-                courant,
-                viscous_number,
-                ..
-            } => TimeStep::Adaptive {
-                courant,
-                max_dt: self.max_dt().unwrap_or(1.0),
-                viscous_number,
-            },
-            TimeStepSpec::Fixed { dt, max_courant } => TimeStep::Fixed { dt, max_courant },
-        };
-        cfg.ppe = n.ppe;
-        cfg.gradient = n.gradient;
-        cfg.gradient_correction = n.gradient_correction;
-        cfg.skin = n.skin;
-        cfg.walls = n
-            .wall_faces
-            .then(|| TankWalls::new(0.0, self.right_wall_x(), 0.0));
         let margin = (self.dummy_layers() as f64 + 1.0) * l0;
-        cfg.bounds = Some(Bounds {
-            min: [-margin, -margin],
-            max: [
-                self.right_wall_x() + margin,
-                self.domain.wall_height + self.headroom(),
-            ],
-        });
-        cfg
+        SolverConfig {
+            l0,
+            density: self.fluid.density,
+            gravity: self.fluid.gravity,
+            method: self.resolved_method(),
+            bounds: Some(Bounds {
+                min: [-margin, -margin],
+                max: [
+                    self.right_wall_x() + margin,
+                    self.domain.wall_height + self.headroom(),
+                ],
+            }),
+            walls: self
+                .numerics
+                .wall_faces
+                .then(|| TankWalls::new(0.0, self.right_wall_x(), 0.0)),
+        }
+    }
+
+    /// The numerics' method choices with Δt_max written out.
+    fn resolved_method(&self) -> Method {
+        let mut method = self.numerics.method;
+        if let TimeStep::Adaptive { max_dt, .. } = &mut method.time_step {
+            *max_dt = self.max_dt();
+        }
+        method
+    }
+
+    /// Checks every value once and builds the initial particles and the
+    /// validated solver options: what a run starts from.
+    pub fn prepare(&self) -> Result<Prepared<'_>, SceneError> {
+        let (config, warnings) = self.checked()?;
+        Ok(Prepared {
+            scene: self,
+            particles: self.particles(),
+            config,
+            warnings,
+        })
     }
 
     /// Validates the scene and builds the initial particles (fluid first,
     /// then walls and dummies) and the solver options.
-    pub fn build(&self) -> Result<(Particles, SolverConfig), SceneError> {
-        self.validate()?;
+    pub fn build(&self) -> Result<(Particles, ValidConfig), SceneError> {
+        self.prepare().map(|p| (p.particles, p.config))
+    }
+
+    /// The initial particles: fluid first, then walls and dummies.
+    fn particles(&self) -> Particles {
         let tank = self.tank();
         let mut p = Particles::new();
         let h = self.fluid.depth;
@@ -1398,7 +1381,32 @@ impl Scene {
             }
         }
         tank.add_walls(&mut p);
-        Ok((p, self.solver_config()))
+        p
+    }
+}
+
+/// A scene checked and built by [`Scene::prepare`].
+#[derive(Debug, Clone)]
+pub struct Prepared<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The initial particles (fluid first, then walls and dummies).
+    pub particles: Particles,
+    /// The solver options, validated.
+    pub config: ValidConfig,
+    /// What validation found doubtful.
+    pub warnings: Vec<Warning>,
+}
+
+/// The scene key of a solver option: the fluid's and the spacing's have
+/// their own tables, the method's are keys of `[numerics]`.
+fn scene_key(e: &ConfigError) -> String {
+    match e.field.as_str() {
+        "l0" => "numerics.particle_spacing".into(),
+        "density" | "gravity" => format!("fluid.{}", e.field),
+        field if field.starts_with("walls") => "numerics.wall_faces".into(),
+        field if field.starts_with("bounds") => "domain".into(),
+        field => format!("numerics.{field}"),
     }
 }
 
@@ -1409,7 +1417,7 @@ pub fn solitary_eta(h: f64, big_h: f64, x0: f64, x: f64) -> f64 {
     big_h / (c * c)
 }
 
-/// Solitary-wave horizontal velocity at x, m/s (SPEC §4): the paper's
+/// Solitary-wave horizontal velocity at x, m/s (method §6): the paper's
 /// (η/h) sqrt(g h), or the mass-consistent c η / (h + η), c = sqrt(g (h + H)).
 pub fn solitary_u(profile: SolitaryVelocity, h: f64, big_h: f64, g: f64, x0: f64, x: f64) -> f64 {
     let eta = solitary_eta(h, big_h, x0, x);

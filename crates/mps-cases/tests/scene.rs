@@ -1,6 +1,6 @@
 //! Scene files: defaults, overrides, validation errors and warnings, build.
 
-use mps_cases::scene::{InitialCondition, SolitaryVelocity, TimeStepSpec, COURANT_LIMIT};
+use mps_cases::scene::{InitialCondition, SolitaryVelocity, COURANT_LIMIT};
 use mps_cases::{Scene, SceneError};
 use mps_core::{Kind, SourceTerm, TimeStep, Viscosity};
 
@@ -44,7 +44,7 @@ fn defaults_are_filled_in() {
     let s = base();
     assert_eq!(s.fluid.density, 1000.0);
     assert_eq!(s.fluid.gravity, 9.81);
-    assert_eq!(s.numerics.surface_beta, 0.97);
+    assert_eq!(s.numerics.method.surface_beta, 0.97);
     assert!(matches!(
         s.fluid.initial,
         InitialCondition::SolitaryWave {
@@ -52,11 +52,11 @@ fn defaults_are_filled_in() {
             ..
         }
     ));
-    assert_eq!(s.numerics.viscosity, Viscosity::None);
+    assert_eq!(s.numerics.method.viscosity, Viscosity::None);
     // PPE defaults are mps-core's (not the derived Default of PpeOptions).
-    assert!(s.numerics.ppe.clamp_negative);
-    assert_eq!(s.numerics.ppe.relaxation, 1.0);
-    assert_eq!(s.numerics.ppe.source, SourceTerm::NumberDensity);
+    assert!(s.numerics.method.ppe.clamp_negative);
+    assert_eq!(s.numerics.method.ppe.relaxation, 1.0);
+    assert_eq!(s.numerics.method.ppe.source, SourceTerm::NumberDensity);
     assert_eq!(s.output.sample_interval, 0.01);
     assert_eq!(s.output_dir(), std::path::Path::new("out/test"));
     // Δt_max = Cr l0 / sqrt(g (h + H)).
@@ -68,7 +68,7 @@ fn defaults_are_filled_in() {
             courant, max_dt, ..
         } => {
             assert_eq!(courant, 0.1);
-            assert!((max_dt - want).abs() < 1e-15);
+            assert!((max_dt.unwrap() - want).abs() < 1e-15);
         }
         other => panic!("{other:?}"),
     }
@@ -129,12 +129,12 @@ fn overrides_set_dotted_keys() {
     assert_eq!(s.spacing(), 0.01);
     // A nested field absent from the file (defaults filled in first).
     let s = with(&["numerics.radii.laplacian=4.0"]);
-    assert_eq!(s.numerics.radii.laplacian, 4.0);
-    assert_eq!(s.numerics.radii.number_density, 3.1);
+    assert_eq!(s.numerics.method.radii.laplacian, 4.0);
+    assert_eq!(s.numerics.method.radii.number_density, 3.1);
     // An inline table switches a tagged enum.
     let s = with(&[r#"numerics.viscosity={ kind = "constant_eddy", nu_t = 0.002 }"#]);
     assert_eq!(
-        s.numerics.viscosity,
+        s.numerics.method.viscosity,
         Viscosity::ConstantEddy {
             nu: 1e-6,
             nu_t: 0.002
@@ -142,7 +142,7 @@ fn overrides_set_dotted_keys() {
     );
     // A bare word is a string; an integer is accepted for a float.
     let s = with(&["numerics.kernel=koshizuka1996", "domain.width=5"]);
-    assert_eq!(s.numerics.kernel, mps_core::Kernel::Koshizuka1996);
+    assert_eq!(s.numerics.method.kernel, mps_core::Kernel::Koshizuka1996);
     assert_eq!(s.domain.width, 5.0);
     // Switching the wave velocity and the time-step rule.
     let s = with(&[
@@ -157,8 +157,8 @@ fn overrides_set_dotted_keys() {
         }
     ));
     assert_eq!(
-        s.numerics.time_step,
-        TimeStepSpec::Fixed {
+        s.numerics.method.time_step,
+        TimeStep::Fixed {
             dt: 1e-4,
             max_courant: 0.5
         }

@@ -66,6 +66,6 @@ fn the_channel_scene_takes_the_papers_eddy_viscosity_by_override() {
         &[r#"numerics.viscosity={kind="constant_eddy",nu_t=0.002}"#.into()],
     )
     .unwrap();
-    assert_eq!(s.numerics.viscosity.total(), 0.002 + 1e-6);
+    assert_eq!(s.numerics.method.viscosity.total(), 0.002 + 1e-6);
     s.validate().unwrap();
 }

@@ -22,7 +22,8 @@ pub mod projection;
 pub type Vec2 = nalgebra::Vector2<f64>;
 
 pub use config::{
-    Bounds, Collision, ConfigError, PpeOptions, SolverConfig, TankWalls, TimeStep, Viscosity,
+    Bounds, Collision, ConfigError, IntoValidConfig, Method, PpeOptions, SolverConfig, TankWalls,
+    TimeStep, ValidConfig, Viscosity,
 };
 pub use kernel::{Kernel, LatticeConstants, Radii};
 pub use neighbours::NeighbourList;

@@ -2,7 +2,7 @@
 //! predict (viscosity, gravity) → collide → number density and surface →
 //! PPE → correct → check.
 
-use crate::config::{ConfigError, SolverConfig, TimeStep};
+use crate::config::{ConfigError, IntoValidConfig, SolverConfig, TimeStep};
 use crate::kernel::LatticeConstants;
 use crate::neighbours::NeighbourList;
 use crate::operators::Operators;
@@ -140,9 +140,10 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// A simulation of `particles` with `config` (validated here).
-    pub fn new(particles: Particles, config: SolverConfig) -> Result<Self, ConfigError> {
-        config.validate()?;
+    /// A simulation of `particles` with `config` (validated here unless it
+    /// is a [`crate::ValidConfig`]).
+    pub fn new(particles: Particles, config: impl IntoValidConfig) -> Result<Self, ConfigError> {
+        let config = config.into_valid()?.into_inner();
         let lattice = LatticeConstants::new(config.kernel, config.l0, config.radii);
         let ops = Operators::new(config.kernel, lattice);
         let neighbours = NeighbourList::new(lattice.re_max(), config.skin * config.l0);
@@ -225,7 +226,7 @@ impl Simulation {
                 viscous_number,
             } => {
                 let l0 = self.config.l0;
-                let mut dt = max_dt;
+                let mut dt = max_dt.expect("validated: the adaptive step has max_dt");
                 let v = self.max_fluid_speed();
                 if v > 0.0 {
                     dt = dt.min(courant * l0 / v);

@@ -14,6 +14,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use mps_cases::probe;
 use mps_cases::run::{self, ProbeSummary, Progress, RunOptions, Status, Summary};
+use mps_cases::scene::Prepared;
 use mps_cases::Scene;
 
 /// 2D MPS solver for water waves: runs the scenes described by TOML files.
@@ -71,8 +72,12 @@ fn load(path: &PathBuf, set: &[String]) -> Result<Scene> {
 
 fn check(path: PathBuf, set: Vec<String>) -> Result<()> {
     let scene = load(&path, &set)?;
-    let warnings = scene.validate()?;
-    let (particles, config) = scene.build()?;
+    let Prepared {
+        particles,
+        config,
+        warnings,
+        ..
+    } = scene.prepare()?;
     let c = probe::counts(&particles);
     println!("# {} — resolved scene\n", path.display());
     println!("{}", scene.resolved().to_toml());
@@ -110,9 +115,9 @@ fn check(path: PathBuf, set: Vec<String>) -> Result<()> {
 
 fn run_scene(path: PathBuf, set: Vec<String>, out: Option<PathBuf>, quiet: bool) -> Result<()> {
     let scene = load(&path, &set)?;
-    let warnings = scene.validate()?;
+    let prepared = scene.prepare()?;
     if !quiet {
-        for w in &warnings {
+        for w in &prepared.warnings {
             eprintln!("warning: {w}");
         }
     }
@@ -162,8 +167,8 @@ fn run_scene(path: PathBuf, set: Vec<String>, out: Option<PathBuf>, quiet: bool)
             }
         }
     };
-    let result = run::run(
-        &scene,
+    let result = run::run_prepared(
+        prepared,
         RunOptions {
             out_dir: out.clone(),
             max_steps: None,

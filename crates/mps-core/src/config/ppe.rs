@@ -1,0 +1,313 @@
+//! Options of the pressure solve (`docs/method.md` §3.3, §4, §5): the
+//! source, the projection, the linear solver, and their checks.
+
+use super::ConfigError;
+use serde::{Deserialize, Serialize};
+
+/// The right-hand side S of the PPE.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SourceTerm {
+    /// S = −(ρ / Δt²)(n* − n0) / n0 (`docs/method.md` §3.3; Koshizuka & Oka 1996).
+    #[default]
+    NumberDensity,
+    /// S = (ρ / Δt) ∇·u* − γ (ρ / Δt²)(n^k − n0) / n0: the velocity
+    /// divergence at r*, plus a weighted density term with the number
+    /// density n^k at the start of the step that corrects the drift of n.
+    ///
+    /// References: Tanaka, M. & Masunaga, T. (2010), J. Comput. Phys. 229;
+    /// Kondo, M. & Koshizuka, S. (2011), Int. J. Numer. Meth. Fluids 65.
+    Mixed {
+        /// γ, dimensionless, typically 0.01–0.05.
+        gamma: f64,
+    },
+}
+
+/// Which operator the pressure solve inverts, and where p = 0 is imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Projection {
+    /// Method §3.3: the MPS Laplacian of §2.4, p = 0 on the particles flagged
+    /// as free surface, and the gradient form of
+    /// [`crate::config::Method::gradient`] in the correction. The Laplacian is
+    /// not the divergence of that gradient, so the projection is approximate,
+    /// and a lattice of still water is not at rest in it: its top rows fall
+    /// (reports/still_water.md).
+    #[default]
+    Approximate,
+    /// The divergence D of §2.4 (method §4.1), corrected to be exact for linear
+    /// velocity fields, and its negative adjoint G = −Dᵀ:
+    ///
+    /// ```text
+    ///   (D u)_i = (d/n0) Σ_j (u_j − u_i)·M_i⁻¹ a_ij,   a_ij = r_ij w_ij / |r_ij|²
+    ///   (G p)_i = (d/n0) Σ_j (p_i M_i⁻¹ + p_j M_j⁻¹) a_ij
+    /// ```
+    ///
+    /// M_i = (d/n0) Σ_j a_ij r_ijᵀ the moment matrix of a fluid particle (the
+    /// identity on the full lattice, where this is the plain divergence and
+    /// [`crate::GradientForm::Symmetric`]; the identity for walls and dummies
+    /// and where M_i is nearly singular). The PPE is GᵀG p = b for every
+    /// fluid particle and every wall particle within reach of the fluid, G is
+    /// the correction, and the correction is then the least-squares
+    /// (orthogonal) projection of u* in the particle-mass inner product, which
+    /// never adds kinetic energy. Without M_i⁻¹, D of a divergence-free linear
+    /// field is not zero on the one-sided neighbourhood of the free surface,
+    /// and the projection takes energy out of a moving wave at every step.
+    ///
+    /// - Free surface: no fluid particle is flagged. In G a missing neighbour acts
+    ///   as one with p_j = −p_i, so p = 0 holds half a spacing beyond the
+    ///   outermost particles, where the surface is.
+    /// - Walls: D u = 0 at a wet wall particle (n* ≥ β n0) keeps the fluid
+    ///   out; each of its dummies takes its pressure plus ρ g Δy, so a
+    ///   hydrostatic field is whole next to the walls. Dry wall particles
+    ///   (above or at the waterline) and their dummies have p = 0.
+    /// - Source: the divergence of u*, and γ ρ max(0, n^k − n0)/(n0 Δt²) of
+    ///   [`SourceTerm::Mixed`] at the fluid particles, which pushes
+    ///   compressed particles apart but never pulls the surface in.
+    /// - `stabilisation` ε adds ε K, K the graph Laplacian of the Laplacian
+    ///   weights, scaled as GᵀG: G has near-null modes that alternate from
+    ///   one particle row or column to the next, and without ε K they grow as
+    ///   the particles move (in still water, from round-off to 0.5 J/m
+    ///   within 0.4 s). The correction then leaves a divergence of order
+    ///   ε K p instead of 0 (tests/ppe.rs measures it), and still removes
+    ///   energy: with q = (Δt/ρ) p, ‖u‖² falls by ‖G q‖² + 2 qᵀ(ε K) q.
+    ///
+    /// Negative pressures are kept (`clamp_negative` must be false): a clamp
+    /// would undo the projection. A has the wider stencil of neighbours of
+    /// neighbours (radius 2 r_e); a step costs 1.6–2.8 times one of
+    /// [`Projection::Approximate`] in moving scenes and about 4 times in
+    /// still water (reports/still_water.md, reports/performance.md).
+    ///
+    /// References: Cummins, S. J. & Rudman, M. (1999), J. Comput. Phys. 152,
+    /// 584–607 (exact and approximate projections for particle methods).
+    Exact {
+        /// ε, dimensionless, in (0, 1]. Default 0.05.
+        #[serde(default = "default_stabilisation")]
+        stabilisation: f64,
+    },
+}
+
+fn default_stabilisation() -> f64 {
+    0.05
+}
+
+impl Projection {
+    /// [`Projection::Exact`] with the default ε.
+    pub fn exact() -> Self {
+        Projection::Exact {
+            stabilisation: default_stabilisation(),
+        }
+    }
+}
+
+/// The preconditioner of the conjugate-gradient solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Preconditioner {
+    /// Diagonal scaling. Iterations grow like N^0.5 (reports/performance.md).
+    Jacobi,
+    /// One V(1,1) cycle of smoothed-aggregation algebraic multigrid
+    /// (Vaněk, Mandel & Brezina 1996), rebuilt for every solve; see
+    /// `amg.rs`. Iterations stay about flat as N grows. The default: faster
+    /// than Jacobi from 2 k particles up (reports/performance.md).
+    #[default]
+    SmoothedAggregation,
+}
+
+/// The linear solver of the PPE.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LinearSolver {
+    /// Preconditioned conjugate gradient, warm-started from the previous
+    /// pressure; converged when ‖b − A p‖ ≤ tolerance ‖b‖.
+    ConjugateGradient {
+        /// Relative residual tolerance. Default 1e-8.
+        #[serde(default = "default_tolerance")]
+        tolerance: f64,
+        /// Iteration cap; reaching it is a [`crate::ppe::PpeError::NotConverged`]. Default 10 000.
+        #[serde(default = "default_max_iterations")]
+        max_iterations: usize,
+        /// Default smoothed aggregation.
+        #[serde(default)]
+        preconditioner: Preconditioner,
+    },
+    /// Sparse Cholesky factorisation (faer), exact up to round-off.
+    Cholesky,
+}
+
+fn default_tolerance() -> f64 {
+    1e-8
+}
+fn default_max_iterations() -> usize {
+    10_000
+}
+
+impl Default for LinearSolver {
+    fn default() -> Self {
+        LinearSolver::ConjugateGradient {
+            tolerance: default_tolerance(),
+            max_iterations: default_max_iterations(),
+            preconditioner: Preconditioner::SmoothedAggregation,
+        }
+    }
+}
+
+impl SourceTerm {
+    /// Checks γ of the mixed source.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if let SourceTerm::Mixed { gamma } = *self {
+            if !(gamma.is_finite() && gamma >= 0.0) {
+                return Err(ConfigError::new(
+                    "gamma",
+                    format!("must be finite and >= 0, got {gamma}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Projection {
+    /// Checks ε of the exact projection.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if let Projection::Exact { stabilisation } = *self {
+            if !(stabilisation > 0.0 && stabilisation <= 1.0) {
+                return Err(ConfigError::new(
+                    "stabilisation",
+                    format!("must be in (0, 1], got {stabilisation}; 0.05 is the default"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl LinearSolver {
+    /// Checks the tolerance and iteration cap of CG.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if let LinearSolver::ConjugateGradient {
+            tolerance,
+            max_iterations,
+            ..
+        } = *self
+        {
+            if !(tolerance > 0.0 && tolerance < 1.0) {
+                return Err(ConfigError::new(
+                    "tolerance",
+                    format!("must be in (0, 1), got {tolerance}"),
+                ));
+            }
+            if max_iterations == 0 {
+                return Err(ConfigError::new("max_iterations", "must be >= 1".into()));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Options of the pressure solve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PpeOptions {
+    /// Right-hand side. Default [`SourceTerm::NumberDensity`] (method §3.3).
+    #[serde(default)]
+    pub source: SourceTerm,
+    /// Linear solver. Default CG preconditioned by smoothed-aggregation
+    /// multigrid, tolerance 1e-8.
+    #[serde(default)]
+    pub solver: LinearSolver,
+    /// Set negative pressures to zero after the solve (the usual MPS
+    /// choice: negative pressure pulls particles into clumps). Default true.
+    #[serde(default = "yes")]
+    pub clamp_negative: bool,
+    /// Relaxation factor applied to the density term of the source,
+    /// dimensionless, in (0, 1]; 1 is method §3.3 as written. Default 1.
+    #[serde(default = "one")]
+    pub relaxation: f64,
+    /// Artificial compressibility α, Pa⁻¹ (Ikeda et al. 2001): the PPE
+    /// becomes ∇²p − (ρ/Δt²) α p = S. Default 0.
+    #[serde(default)]
+    pub compressibility: f64,
+    /// Approximate (method §3) or exact projection (method §4). Default
+    /// approximate. The exact one needs the mixed source, `clamp_negative =
+    /// false`, no compressibility and no gradient correction; it does not
+    /// use [`crate::config::Method::gradient`].
+    #[serde(default)]
+    pub projection: Projection,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for PpeOptions {
+    /// The same values as the serde defaults: the number-density source,
+    /// multigrid-PCG at 1e-8, negative pressures clamped, relaxation 1, no
+    /// compressibility, the approximate projection.
+    fn default() -> Self {
+        Self {
+            source: SourceTerm::default(),
+            solver: LinearSolver::default(),
+            clamp_negative: true,
+            relaxation: 1.0,
+            compressibility: 0.0,
+            projection: Projection::Approximate,
+        }
+    }
+}
+
+impl PpeOptions {
+    /// Checks every option, and that the exact projection gets what it
+    /// needs (method §4); field names are relative to the `ppe` table.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.solver.validate().map_err(|e| e.within("solver"))?;
+        if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
+            return Err(ConfigError::new(
+                "relaxation",
+                format!("must be in (0, 1], got {}", self.relaxation),
+            ));
+        }
+        if !(self.compressibility.is_finite() && self.compressibility >= 0.0) {
+            return Err(ConfigError::new(
+                "compressibility",
+                format!("must be finite and >= 0 Pa⁻¹, got {}", self.compressibility),
+            ));
+        }
+        self.source.validate().map_err(|e| e.within("source"))?;
+        self.projection
+            .validate()
+            .map_err(|e| e.within("projection"))?;
+        if self.is_exact() {
+            if !matches!(self.source, SourceTerm::Mixed { .. }) {
+                return Err(exact_needs(
+                    "source",
+                    "the divergence source: set ppe.source = { kind = \"mixed\", gamma = 0.2 }",
+                ));
+            }
+            if self.clamp_negative {
+                return Err(exact_needs(
+                    "clamp_negative",
+                    "negative pressures kept (a clamp undoes the projection): set it to false",
+                ));
+            }
+            if self.compressibility != 0.0 {
+                return Err(exact_needs("compressibility", "compressibility = 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the projection is [`Projection::Exact`].
+    pub fn is_exact(&self) -> bool {
+        matches!(self.projection, Projection::Exact { .. })
+    }
+}
+
+/// The error of an option that the exact projection cannot work with.
+pub(super) fn exact_needs(field: &str, what: &str) -> ConfigError {
+    ConfigError::new(field, format!("the exact projection needs {what}"))
+}
