@@ -210,6 +210,18 @@ fn bad_overrides_are_errors_naming_the_key() {
 }
 
 #[test]
+fn scene_files_with_a_misspelt_or_mistyped_method_key_are_refused_by_name() {
+    let misspelt = BASE.replace("[numerics]\n", "[numerics]\nsurfce_beta = 0.9\n");
+    let msg = Scene::from_toml_str(&misspelt).unwrap_err().to_string();
+    assert!(msg.contains("numerics.surfce_beta"), "{msg}");
+    assert!(msg.contains("did you mean `surface_beta`"), "{msg}");
+    let mistyped = BASE.replace("[numerics]\n", "[numerics]\nsurface_beta = \"x\"\n");
+    let msg = Scene::from_toml_str(&mistyped).unwrap_err().to_string();
+    assert!(msg.contains("numerics.surface_beta"), "{msg}");
+    assert!(msg.contains("expected f64"), "{msg}");
+}
+
+#[test]
 fn an_override_can_supply_a_missing_field() {
     let text = BASE.replace("end_time = 0.5\n", "");
     assert!(Scene::from_toml_str(&text).is_err());
