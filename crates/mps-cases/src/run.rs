@@ -45,7 +45,7 @@ use crate::probe::{self, Context, Counts, Frame, GlobalProbe, GlobalSample, Outp
 pub use crate::probe::{
     CrestAt, FrontAt, GlobalSummary, PressureAverage, ProbeRecord, ProbeSummary, ProfileAt,
 };
-use crate::scene::{Scene, SceneError, Warning};
+use crate::scene::{Prepared, Scene, SceneError, Warning};
 
 /// Where a run is, passed to the progress callback after every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -218,8 +218,17 @@ impl RunOutput {
 
 /// Runs `scene` to its end time (see the [module docs](self)).
 pub fn run(scene: &Scene, options: RunOptions<'_>) -> Result<RunOutput, RunError> {
-    let warnings = scene.validate()?;
-    let (particles, config) = scene.build()?;
+    run_prepared(scene.prepare()?, options)
+}
+
+/// Runs a scene that [`Scene::prepare`] checked and built.
+pub fn run_prepared(prepared: Prepared<'_>, options: RunOptions<'_>) -> Result<RunOutput, RunError> {
+    let Prepared {
+        scene,
+        particles,
+        config,
+        warnings,
+    } = prepared;
     let out_dir = options
         .out_dir
         .clone()
