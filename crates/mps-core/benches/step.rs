@@ -2,9 +2,9 @@
 //! 2 k, 10 k and 50 k particles (walls and dummies included):
 //!
 //! - `neighbours/<size>`: `NeighbourList::build` on the settled positions;
-//! - `ppe_assembly/<size>`: `PpeSystem::assemble` with the settled n* and
+//! - `ppe_assembly/<size>`: `ApproximateProjection::assemble` with the settled n* and
 //!   surface flags;
-//! - `ppe_solve/{pcg_cold,pcg_warm,cholesky}/<size>`: `PpeSystem::solve` with
+//! - `ppe_solve/{pcg_cold,pcg_warm,cholesky}/<size>`: its `solve` with
 //!   the Jacobi-PCG from p = 0 and from the pressure of the step
 //!   before, and with `LinearSolver::Cholesky`;
 //! - `ppe_solve/{amg_cold,amg_warm}/<size>`: the same with
@@ -34,8 +34,8 @@ use criterion::{
     criterion_group, criterion_main, BatchSize, BenchmarkGroup, Criterion, SamplingMode, Throughput,
 };
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{PpeInput, Preconditioner, Projection};
-use mps_core::{LinearSolver, NeighbourList, PpeSystem, Simulation, SolverConfig};
+use mps_core::ppe::{ApproximateProjection, PpeInput, Preconditioner};
+use mps_core::{LinearSolver, NeighbourList, PressureProjection, Simulation, SolverConfig};
 use std::hint::black_box;
 use std::sync::OnceLock;
 use std::time::Duration;
@@ -111,15 +111,23 @@ impl Fixture {
             ops: self.sim.operators(),
             density: cfg.density,
             dt: self.dt,
-            source: cfg.ppe.source,
-            relaxation: cfg.ppe.relaxation,
-            compressibility: cfg.ppe.compressibility,
-            projection: Projection::Approximate,
         }
     }
 
-    fn system(&self) -> PpeSystem {
-        let mut sys = PpeSystem::new();
+    /// The approximate projection with the fixture's options, not assembled.
+    fn projection(&self) -> ApproximateProjection {
+        let cfg = self.sim.config();
+        ApproximateProjection::new(
+            cfg.ppe.source,
+            cfg.ppe.relaxation,
+            cfg.ppe.compressibility,
+            cfg.gradient,
+            cfg.gradient_correction,
+        )
+    }
+
+    fn system(&self) -> ApproximateProjection {
+        let mut sys = self.projection();
         sys.assemble(&self.input());
         sys
     }
@@ -200,7 +208,7 @@ fn ppe_assembly(c: &mut Criterion) {
         g.bench_function(name, |b| {
             let fx = fixture(k);
             let input = fx.input();
-            let mut sys = PpeSystem::new();
+            let mut sys = fx.projection();
             b.iter(|| on_pool(|| sys.assemble(black_box(&input))));
         });
     }

@@ -1,10 +1,10 @@
-//! The dam break of issue 5, timed: the geometry most public MPS codes
+//! The dam break, timed: the geometry most public MPS codes
 //! ship. Tank 1.0 m wide, walls 0.6 m high; a water column 0.25 m wide and
 //! 0.5 m high against the left wall; spacings 0.025, 0.0125 and 0.005 m with
 //! fixed Δt 1.0, 0.5 and 0.2 ms (`TimeStep::Fixed`); end time 0.3 s; the
 //! classic kernel (`Kernel::Koshizuka1996`) with r_e = 3.1 l0 for the
 //! Laplacian and 2.1 l0 for number density and gradient. Everything else is
-//! `SolverConfig::water` (SPEC §3 number-density source, Koshizuka
+//! `SolverConfig::water` (`docs/method.md` §3.3 number-density source, Koshizuka
 //! collision, inviscid, negative pressures clamped), CG to 1e-8.
 //!
 //! ```text
@@ -167,7 +167,7 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for &l0 in &spacings {
-        // The issue's pairs: 0.025 → 1.0 ms, 0.0125 → 0.5 ms, 0.005 → 0.2 ms.
+        // The pairs (l0, Δt) timed: 0.025 → 1.0 ms, 0.0125 → 0.5 ms, 0.005 → 0.2 ms.
         let dt = 0.04 * l0;
         for &pre in &pres {
             let r = run(l0, dt, end, pre, threads);

@@ -113,7 +113,7 @@ struct Protocol {
     settle: usize,
     steps: usize,
     solver: LinearSolver,
-    /// None: the defaults (SPEC §3 source); Some: that projection with the
+    /// None: the defaults (the number-density source of `docs/method.md` §3.3); Some: that projection with the
     /// mixed source.
     projection: Option<Projection>,
 }

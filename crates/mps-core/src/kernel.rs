@@ -1,4 +1,5 @@
-//! Weight functions w(r) and the lattice constants n0 and λ (SPEC §2).
+//! Weight functions w(r) and the lattice constants n0 and λ
+//! (`docs/method.md` §2.2–2.3).
 
 use serde::{Deserialize, Serialize};
 
@@ -9,7 +10,7 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case")]
 pub enum Kernel {
     /// The paper's quartic spline, q = r / r_e:
-    /// w = 1 − 6q² + 8q³ − 3q⁴ for q ≤ 1, else 0 (SPEC §2). Finite at r = 0.
+    /// w = 1 − 6q² + 8q³ − 3q⁴ for q ≤ 1, else 0 (method §2.2). Finite at r = 0.
     #[default]
     QuarticSpline,
     /// The classic kernel w = r_e / r − 1 for r < r_e, else 0.
@@ -72,7 +73,7 @@ impl Default for Radii {
     }
 }
 
-/// Reference constants of a kernel on the initial square lattice (SPEC §2).
+/// Reference constants of a kernel on the initial square lattice (method §2.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LatticeConstants {
     /// Initial particle spacing l0, m.

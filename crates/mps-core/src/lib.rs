@@ -1,22 +1,23 @@
 //! # mps-core
 //!
-//! The 2D Moving Particle Semi-implicit (MPS) method of `SPEC.md` §1–3:
-//! kernels, neighbour search, number density, gradient and Laplacian
-//! operators, and the projection step (explicit viscosity + gravity,
-//! implicit pressure Poisson equation, correction).
+//! The 2D Moving Particle Semi-implicit (MPS) method of `docs/method.md`
+//! §1–5: kernels, neighbour search, number density, gradient and Laplacian
+//! operators, the time step (explicit viscosity + gravity, implicit pressure
+//! Poisson equation of the approximate or the exact projection, correction)
+//! and the linear solvers of the pressure equation.
 //!
 //! Conventions (symbols, units, signs) are fixed in `docs/conventions.md`.
 #![deny(missing_docs)]
 
-mod amg;
 pub mod config;
 pub mod geometry;
 pub mod kernel;
+pub mod linsolve;
 pub mod neighbours;
 pub mod operators;
 pub mod particles;
 pub mod ppe;
-pub mod projection;
+pub mod simulation;
 
 /// A 2D vector, x horizontal, y up (m, m/s, ...).
 pub type Vec2 = nalgebra::Vector2<f64>;
@@ -25,8 +26,12 @@ pub use config::{
     Bounds, Collision, ConfigError, PpeOptions, SolverConfig, TankWalls, TimeStep, Viscosity,
 };
 pub use kernel::{Kernel, LatticeConstants, Radii};
+pub use linsolve::CsrMatrix;
 pub use neighbours::NeighbourList;
 pub use operators::{GradientForm, Operators};
 pub use particles::{Kind, Particles};
-pub use ppe::{LinearSolver, PpeError, PpeInfo, PpeSystem, Projection, SourceTerm};
-pub use projection::{Simulation, StageTimes, StepError, StepRecord};
+pub use ppe::{
+    LinearSolver, PpeError, PpeInfo, PpeSystem, Preconditioner, PressureProjection, Projection,
+    SourceTerm,
+};
+pub use simulation::{Simulation, StageTimes, StepError, StepRecord};

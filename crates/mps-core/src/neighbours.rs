@@ -178,7 +178,7 @@ impl NeighbourList {
         // every rebuild.
         self.indices.reserve(self.offsets[n] + self.offsets[n] / 16);
         self.indices.resize(self.offsets[n], 0);
-        par_fill_rows(&self.offsets, &mut self.indices, |i, row| {
+        par_fill_rows(&self.offsets, &mut self.indices[..], |i, row| {
             let mut k = 0;
             scan(i, &mut |j| {
                 row[k] = j;
@@ -189,36 +189,60 @@ impl NeighbourList {
     }
 }
 
+/// Row storage that [`par_fill_rows`] can split: one slice, or a tuple of
+/// slices of equal length (the columns and values of a CSR matrix).
+pub(crate) trait SplitRows: Send + Sized {
+    /// The first `at` elements and the rest.
+    fn split_rows(self, at: usize) -> (Self, Self);
+}
+
+impl<T: Send> SplitRows for &mut [T] {
+    fn split_rows(self, at: usize) -> (Self, Self) {
+        self.split_at_mut(at)
+    }
+}
+
+impl<A: SplitRows, B: SplitRows> SplitRows for (A, B) {
+    fn split_rows(self, at: usize) -> (Self, Self) {
+        let (a0, a1) = self.0.split_rows(at);
+        let (b0, b1) = self.1.split_rows(at);
+        ((a0, b0), (a1, b1))
+    }
+}
+
 /// Fills the rows of a CSR array in parallel: `fill(i, row)` writes row i,
 /// `data[offsets[i]..offsets[i + 1]]`. Each row is written by one sequential
 /// call, so the result does not depend on the thread count; the range is
 /// split recursively with `rayon::join`, which needs no heap allocation.
-pub(crate) fn par_fill_rows<T: Send>(
+pub(crate) fn par_fill_rows<S: SplitRows>(
     offsets: &[usize],
-    data: &mut [T],
-    fill: impl Fn(usize, &mut [T]) + Sync,
+    data: S,
+    fill: impl Fn(usize, S) + Sync,
 ) {
     let n = offsets.len() - 1;
     let base = offsets[0];
-    fill_range(offsets, &mut data[..offsets[n] - base], 0, n, &fill);
+    let (data, _) = data.split_rows(offsets[n] - base);
+    fill_range(offsets, data, 0, n, &fill);
 }
 
-fn fill_range<T: Send>(
+fn fill_range<S: SplitRows>(
     offsets: &[usize],
-    out: &mut [T],
+    out: S,
     lo: usize,
     hi: usize,
-    fill: &(impl Fn(usize, &mut [T]) + Sync),
+    fill: &(impl Fn(usize, S) + Sync),
 ) {
     if hi - lo <= BLOCK {
-        let base = offsets[lo];
+        let mut rest = out;
         for i in lo..hi {
-            fill(i, &mut out[offsets[i] - base..offsets[i + 1] - base]);
+            let (row, tail) = rest.split_rows(offsets[i + 1] - offsets[i]);
+            fill(i, row);
+            rest = tail;
         }
         return;
     }
     let mid = lo + (hi - lo) / 2;
-    let (left, right) = out.split_at_mut(offsets[mid] - offsets[lo]);
+    let (left, right) = out.split_rows(offsets[mid] - offsets[lo]);
     rayon::join(
         || fill_range(offsets, left, lo, mid, fill),
         || fill_range(offsets, right, mid, hi, fill),

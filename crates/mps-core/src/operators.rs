@@ -1,4 +1,4 @@
-//! The MPS operators of SPEC §2 as pure functions over a neighbour list.
+//! The MPS operators of `docs/method.md` §2.4 as pure functions over a neighbour list.
 //!
 //! r_ij = r_j − r_i, i the target and j the neighbour (docs/conventions.md).
 //! `include(j)` selects which neighbours take part (e.g. the pressure
@@ -24,7 +24,7 @@ pub struct Operators {
     pub lattice: LatticeConstants,
 }
 
-/// How the gradient subtracts the target value (SPEC §2).
+/// How the gradient subtracts the target value (method §2.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum GradientForm {
@@ -35,7 +35,7 @@ pub enum GradientForm {
     #[default]
     MinimumValue,
     /// Σ (φ_j + φ_i) r_ij w / |r_ij|²: the negative adjoint of the
-    /// divergence of SPEC §2 (the exact projection,
+    /// divergence of method §2.4 (the exact projection,
     /// [`crate::ppe::Projection::Exact`], uses its moment-corrected form,
     /// built in the PPE assembly). Not exact for linear fields where
     /// the neighbourhood is truncated: there (φ_i Σ r_ij w / |r_ij|²) pushes
@@ -79,7 +79,7 @@ impl Operators {
     }
 
     /// <∇φ>_i = (d / n0) Σ_{j≠i} (φ_j − φ_i′) r_ij w_ij / |r_ij|², with φ_i′ = φ_i
-    /// or φ̂_i according to `form` (SPEC §2, gradient). `value(j)` gives φ_j
+    /// or φ̂_i according to `form` (method §2.4, gradient). `value(j)` gives φ_j
     /// (None: j does not take part, e.g. a dummy particle). Coincident pairs (r_ij = 0) have no direction and are
     /// skipped.
     ///
@@ -137,7 +137,7 @@ impl Operators {
     }
 
     /// <∇²φ>_i = (2d / (λ n0)) Σ_{j≠i} (φ_j − φ_i) w_ij with the Laplacian
-    /// radius (SPEC §2, Laplacian).
+    /// radius (method §2.4, Laplacian).
     #[inline]
     pub fn laplacian(
         &self,

@@ -1,9 +1,9 @@
-//! Particle state as a struct of arrays (SPEC §2).
+//! Particle state as a struct of arrays (`docs/method.md` §2.1).
 
 use crate::Vec2;
 use serde::{Deserialize, Serialize};
 
-/// What a particle is (SPEC §2, "Particles carry ... a kind").
+/// What a particle is: fluid, wall or dummy (method §2.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[repr(u8)]

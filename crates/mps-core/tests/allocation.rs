@@ -1,4 +1,4 @@
-//! A steady-state step allocates nothing (issue 5): every buffer lives in the
+//! A steady-state step allocates nothing: every buffer lives in the
 //! simulation's workspace and is reused.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};

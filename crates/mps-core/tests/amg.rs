@@ -1,14 +1,13 @@
-//! The smoothed-aggregation multigrid preconditioner of the PPE (issue 5):
-//! it recovers a manufactured solution, its CG iteration count stays about
+//! The smoothed-aggregation multigrid preconditioner of the PPE: it recovers a manufactured solution, its CG iteration count stays about
 //! flat as N grows, the V-cycle is a symmetric positive operator (CG needs
 //! an SPD preconditioner), and a simulation with it gives the same bits at
 //! one and two threads.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{PpeInput, Preconditioner, Projection, SourceTerm};
+use mps_core::ppe::{ApproximateProjection, PpeInput, Preconditioner, SourceTerm};
 use mps_core::{
-    Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators, Particles, PpeSystem,
-    Radii, Simulation, SolverConfig, Vec2,
+    GradientForm, Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators,
+    Particles, PressureProjection, Radii, Simulation, SolverConfig, Vec2,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -17,8 +16,8 @@ const AMG: Preconditioner = Preconditioner::SmoothedAggregation;
 
 /// A still-water tank `width` × `depth` with its fluid particles jittered
 /// by ±`jitter` l0, surface flags by β = 0.97, and its assembled PPE
-/// (Δt = 1 ms, SPEC §3 source).
-fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, PpeSystem) {
+/// (Δt = 1 ms, number-density source).
+fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, ApproximateProjection) {
     let kernel = Kernel::QuarticSpline;
     let radii = Radii {
         number_density: 3.1,
@@ -41,7 +40,13 @@ fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, PpeSystem
         p.number_density[i] = ops.number_density(i, &p.pos, nb.of(i));
         p.surface[i] = p.number_density[i] < 0.97 * ops.lattice.n0;
     }
-    let mut sys = PpeSystem::new();
+    let mut sys = ApproximateProjection::new(
+        SourceTerm::NumberDensity,
+        1.0,
+        0.0,
+        GradientForm::default(),
+        false,
+    );
     sys.assemble(&PpeInput {
         pos: &p.pos,
         vel: &p.vel,
@@ -54,10 +59,6 @@ fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, PpeSystem
         ops: &ops,
         density: 1000.0,
         dt: 1e-3,
-        source: SourceTerm::NumberDensity,
-        relaxation: 1.0,
-        compressibility: 0.0,
-        projection: Projection::Approximate,
     });
     (p, sys)
 }
@@ -75,6 +76,7 @@ fn manufactured_solution_is_recovered() {
     let (p, mut sys) = system(0.5, 0.3, 0.01, 0.1);
     let m = sys.unknowns();
     let p_true: Vec<f64> = sys
+        .assembly
         .particle_of
         .iter()
         .map(|&i| {
@@ -83,17 +85,18 @@ fn manufactured_solution_is_recovered() {
         })
         .collect();
     let mut b = vec![0.0; m];
-    sys.matrix.mul_vec(&p_true, &mut b);
-    sys.rhs.copy_from_slice(&b);
+    sys.assembly.system.matrix.mul_vec(&p_true, &mut b);
+    sys.assembly.system.rhs.copy_from_slice(&b);
     let mut pressure = vec![0.0; p.len()];
     let info = sys.solve(&cg(1e-12, AMG), &mut pressure).expect("solves");
     let err = sys
+        .assembly
         .particle_of
         .iter()
         .zip(&p_true)
         .map(|(&i, t)| (pressure[i as usize] - t).abs())
         .fold(0.0, f64::max);
-    let levels = sys.multigrid_levels();
+    let levels = sys.assembly.system.multigrid_levels();
     println!(
         "{m} unknowns, levels {levels:?}, {} iterations, residual {:.1e}, max error {err:.2e} Pa",
         info.iterations, info.residual
@@ -117,6 +120,7 @@ fn iterations_stay_flat_as_n_grows() {
         // A smooth right-hand side (hydrostatic plus a long wave), the
         // kind of field whose error a diagonal preconditioner removes slowly.
         let p_true: Vec<f64> = sys
+            .assembly
             .particle_of
             .iter()
             .map(|&i| {
@@ -125,11 +129,11 @@ fn iterations_stay_flat_as_n_grows() {
             })
             .collect();
         let mut b = vec![0.0; sys.unknowns()];
-        sys.matrix.mul_vec(&p_true, &mut b);
-        sys.rhs.copy_from_slice(&b);
+        sys.assembly.system.matrix.mul_vec(&p_true, &mut b);
+        sys.assembly.system.rhs.copy_from_slice(&b);
         let mut pressure = vec![0.0; p.len()];
         let info = sys.solve(&cg(1e-8, AMG), &mut pressure).expect("solves");
-        let levels = sys.multigrid_levels();
+        let levels = sys.assembly.system.multigrid_levels();
         pressure.iter_mut().for_each(|v| *v = 0.0);
         let jacobi = sys
             .solve(&cg(1e-8, Preconditioner::Jacobi), &mut pressure)
@@ -156,8 +160,14 @@ fn v_cycle_is_symmetric_and_positive() {
     for _ in 0..3 {
         let (x, y) = (vec(), vec());
         let (mut mx, mut my) = (vec![0.0; m], vec![0.0; m]);
-        sys.apply_preconditioner(AMG, &x, &mut mx).unwrap();
-        sys.apply_preconditioner(AMG, &y, &mut my).unwrap();
+        sys.assembly
+            .system
+            .apply_preconditioner(AMG, &x, &mut mx)
+            .unwrap();
+        sys.assembly
+            .system
+            .apply_preconditioner(AMG, &y, &mut my)
+            .unwrap();
         let (a, b) = (dot(&mx, &y), dot(&x, &my));
         let scale = dot(&mx, &mx).sqrt() * dot(&y, &y).sqrt();
         println!("<Mx, y> = {a:.15e}, <x, My> = {b:.15e}");

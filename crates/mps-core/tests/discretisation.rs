@@ -318,7 +318,7 @@ fn corrected_gradient_is_exact_at_a_free_surface() {
 }
 
 /// The exact projection rests on G = −Dᵀ: Σ_i p_i (D u)_i = −Σ_i u_i·(G p)_i
-/// for any p and u, with D the divergence of SPEC §2 and G the symmetric
+/// for any p and u, with D the divergence of `docs/method.md` §2.4 and G the symmetric
 /// gradient, on any cloud (here a perturbed lattice with its edges, where
 /// the neighbourhoods are one-sided). Equal up to round-off.
 #[test]

@@ -2,10 +2,10 @@
 //! against the Laplacian applied directly. Plus the droplet case.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{PpeInput, Projection, SourceTerm};
+use mps_core::ppe::{ApproximateProjection, ExactProjection, PpeInput, SourceTerm};
 use mps_core::{
-    Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators, Particles, PpeSystem,
-    Radii, Vec2,
+    GradientForm, Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators,
+    Particles, PressureProjection, Radii, Vec2,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -43,25 +43,31 @@ fn tank(l0: f64, jitter: f64, kernel: Kernel) -> Setup {
     Setup { p, ops, nb }
 }
 
-fn assemble(s: &Setup, dt: f64) -> PpeSystem {
-    let mut sys = PpeSystem::new();
-    sys.assemble(&PpeInput {
+fn input<'a>(s: &'a Setup, vel: &'a [Vec2], gravity: f64, dt: f64) -> PpeInput<'a> {
+    PpeInput {
         pos: &s.p.pos,
-        vel: &s.p.vel,
+        vel,
         kind: &s.p.kind,
         surface: &s.p.surface,
         number_density: &s.p.number_density,
-        gravity: 9.81,
+        gravity,
         start_number_density: &s.p.number_density,
         neighbours: &s.nb,
         ops: &s.ops,
         density: 1000.0,
         dt,
-        source: SourceTerm::NumberDensity,
-        relaxation: 1.0,
-        compressibility: 0.0,
-        projection: Projection::Approximate,
-    });
+    }
+}
+
+fn assemble(s: &Setup, dt: f64) -> ApproximateProjection {
+    let mut sys = ApproximateProjection::new(
+        SourceTerm::NumberDensity,
+        1.0,
+        0.0,
+        GradientForm::default(),
+        false,
+    );
+    sys.assemble(&input(s, &s.p.vel, 9.81, dt));
     sys
 }
 
@@ -78,42 +84,41 @@ const SOLVERS: [LinearSolver; 2] = [
 fn matrix_is_symmetric_and_equals_the_laplacian() {
     let s = tank(0.02, 0.1, Kernel::Koshizuka1996);
     let sys = assemble(&s, 1e-3);
-    let a = &sys.matrix;
+    let a = &sys.assembly.system.matrix;
     let m = sys.unknowns();
     assert!(m > 100);
     // One diagonal entry per row, columns strictly increasing.
     for u in 0..m {
-        let row = &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]];
+        let (cols, _) = a.row(u);
         assert_eq!(
-            row.iter().filter(|e| e.0 as usize == u).count(),
+            cols.iter().filter(|&&c| c as usize == u).count(),
             1,
             "row {u}"
         );
-        assert!(
-            row.windows(2).all(|w| w[0].0 < w[1].0),
-            "row {u} not sorted"
-        );
+        assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {u} not sorted");
     }
     // Symmetry entry by entry.
     for u in 0..m {
-        for &(c, v) in &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]] {
-            let back = a.entries[a.row_ptr[c as usize]..a.row_ptr[c as usize + 1]]
-                .iter()
-                .find(|e| e.0 as usize == u)
-                .expect("symmetric pattern");
+        for (c, v) in a.entries(u) {
+            let back = a.entries(c).find(|e| e.0 == u).expect("symmetric pattern");
             assert_eq!(back.1, v);
         }
     }
     // A p = −<∇²p> / f for any p that is zero on the surface.
     let mut p = vec![0.0; s.p.len()];
-    for (u, &i) in sys.particle_of.iter().enumerate() {
+    for (u, &i) in sys.assembly.particle_of.iter().enumerate() {
         p[i as usize] = (u as f64 * 0.37).sin() * 100.0 + s.p.pos[i as usize].y * 50.0;
     }
-    let x: Vec<f64> = sys.particle_of.iter().map(|&i| p[i as usize]).collect();
+    let x: Vec<f64> = sys
+        .assembly
+        .particle_of
+        .iter()
+        .map(|&i| p[i as usize])
+        .collect();
     let mut ax = vec![0.0; m];
     a.mul_vec(&x, &mut ax);
     let f = s.ops.laplacian_factor();
-    for (u, &i) in sys.particle_of.iter().enumerate() {
+    for (u, &i) in sys.assembly.particle_of.iter().enumerate() {
         let i = i as usize;
         let lap = s
             .ops
@@ -132,6 +137,7 @@ fn manufactured_solution_is_recovered_by_every_solver() {
     let m = sys.unknowns();
     // p_true: hydrostatic plus a smooth wiggle; b = A p_true.
     let p_true: Vec<f64> = sys
+        .assembly
         .particle_of
         .iter()
         .map(|&i| {
@@ -140,12 +146,13 @@ fn manufactured_solution_is_recovered_by_every_solver() {
         })
         .collect();
     let mut b = vec![0.0; m];
-    sys.matrix.mul_vec(&p_true, &mut b);
-    sys.rhs.copy_from_slice(&b);
+    sys.assembly.system.matrix.mul_vec(&p_true, &mut b);
+    sys.assembly.system.rhs.copy_from_slice(&b);
     for solver in SOLVERS {
         let mut pressure = vec![0.0; s.p.len()];
         let info = sys.solve(&solver, &mut pressure).expect("solves");
         let err = sys
+            .assembly
             .particle_of
             .iter()
             .zip(&p_true)
@@ -158,7 +165,7 @@ fn manufactured_solution_is_recovered_by_every_solver() {
         assert!(err < 1e-6 * 9810.0 * 0.3, "{solver:?}: error {err} Pa");
         assert!(info.residual < 1e-11);
         // Surface particles stay at zero.
-        for (p, &u) in pressure.iter().zip(&sys.unknown_of) {
+        for (p, &u) in pressure.iter().zip(&sys.assembly.unknown_of) {
             if u == u32::MAX {
                 assert_eq!(*p, 0.0);
             }
@@ -170,7 +177,7 @@ fn manufactured_solution_is_recovered_by_every_solver() {
 fn non_convergence_is_a_typed_error() {
     let s = tank(0.02, 0.0, Kernel::Koshizuka1996);
     let mut sys = assemble(&s, 1e-3);
-    for r in sys.rhs.iter_mut() {
+    for r in sys.assembly.system.rhs.iter_mut() {
         *r = 1.0;
     }
     let mut pressure = vec![0.0; s.p.len()];
@@ -253,44 +260,29 @@ fn a_neighbour_at_the_edge_of_the_kernel_does_not_corrupt_the_matrix() {
     nb.build(&p.pos);
     let s = Setup { p, ops, nb };
     let sys = assemble(&s, 1e-3);
-    let a = &sys.matrix;
+    let a = &sys.assembly.system.matrix;
     for u in 0..sys.unknowns() {
-        let row = &a.entries[a.row_ptr[u]..a.row_ptr[u + 1]];
+        let row = a.row(u);
         assert_eq!(
-            row.iter().filter(|e| e.0 as usize == u).count(),
+            row.0.iter().filter(|&&c| c as usize == u).count(),
             1,
             "row {u}: {row:?}"
         );
         assert!(
-            row.iter().all(|e| e.1 != 0.0),
+            row.1.iter().all(|&v| v != 0.0),
             "row {u} has an empty slot: {row:?}"
         );
     }
 }
 
-fn assemble_exact(s: &Setup, vel: &[Vec2], eps: f64) -> PpeSystem {
-    let mut sys = PpeSystem::new();
-    sys.assemble(&PpeInput {
-        pos: &s.p.pos,
-        vel,
-        kind: &s.p.kind,
-        surface: &s.p.surface,
-        number_density: &s.p.number_density,
-        start_number_density: &s.p.number_density,
-        neighbours: &s.nb,
-        ops: &s.ops,
-        density: 1000.0,
-        gravity: 0.0,
-        dt: 1e-3,
-        source: SourceTerm::Mixed { gamma: 0.0 },
-        relaxation: 1.0,
-        compressibility: 0.0,
-        projection: Projection::Exact { stabilisation: eps },
-    });
+fn assemble_exact(s: &Setup, vel: &[Vec2], eps: f64) -> ExactProjection {
+    // The mixed source with γ = 0: the divergence alone.
+    let mut sys = ExactProjection::new(eps, 0.0, 1.0);
+    sys.assemble(&input(s, vel, 0.0, 1e-3));
     sys
 }
 
-/// Projection::Exact on a jittered tank with a random u* (and no gravity, so
+/// The exact projection on a jittered tank with a random u* (and no gravity, so
 /// that nothing but the projection acts): the corrected velocity
 /// u = u* − (Δt/ρ) G p never has more kinetic energy than u*, and the part
 /// of the divergence D u* that is left is the stabilisation's: it vanishes
@@ -316,13 +308,13 @@ fn exact_projection_removes_the_divergence_and_never_adds_energy() {
         sys.solve(&SOLVERS[0], &mut p)
             .expect("the exact projection solves");
         let mut g = vec![Vec2::zeros(); s.p.len()];
-        sys.exact_gradient(&mut g);
+        sys.gradient(&mut g);
         let u: Vec<Vec2> = (0..s.p.len())
             .map(|i| s.p.vel[i] - g[i] * (dt / rho))
             .collect();
         let (mut d0, mut d1) = (Vec::new(), Vec::new());
-        sys.exact_divergence(&s.p.vel, &mut d0);
-        sys.exact_divergence(&u, &mut d1);
+        sys.divergence(&s.p.vel, &mut d0);
+        sys.divergence(&u, &mut d1);
         let e1 = energy(&u);
         println!(
             "exact projection, ε = {eps}: |u|² / |u*|² = {:.4}, rms D u / rms D u* = {:.2e} ({} unknowns)",
@@ -357,7 +349,7 @@ fn exact_projection_divergence_is_exact_for_linear_fields_at_the_surface() {
     }
     let sys = assemble_exact(&s, &s.p.vel, 0.05);
     let mut d = Vec::new();
-    sys.exact_divergence(&s.p.vel, &mut d);
+    sys.divergence(&s.p.vel, &mut d);
     let (mut worst_exact, mut worst_plain, mut checked) = (0.0f64, 0.0f64, 0);
     for i in s.p.fluid_indices() {
         let clear =
@@ -368,7 +360,7 @@ fn exact_projection_divergence_is_exact_for_linear_fields_at_the_surface() {
             continue;
         }
         checked += 1;
-        let u = sys.unknown_of[i] as usize;
+        let u = sys.assembly.unknown_of[i] as usize;
         worst_exact = worst_exact.max(d[u].abs());
         let plain = mps_core::ppe::divergence(i, &s.p.vel, &s.p.pos, s.nb.of(i), &s.ops);
         worst_plain = worst_plain.max(plain.abs());

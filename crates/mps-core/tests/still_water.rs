@@ -1,4 +1,4 @@
-//! Still water in a 1.0 m tank, 0.5 m deep, h/l0 = 20, ν = 0 (issue 2):
+//! Still water in a 1.0 m tank, 0.5 m deep, h/l0 = 20, ν = 0:
 //! hydrostatic bottom pressure, no particle lost, a flat surface, and the
 //! kinetic energy of the spurious currents.
 
@@ -140,14 +140,14 @@ fn still_water_is_hydrostatic_and_keeps_its_particles() {
     );
 }
 
-/// Issue 2 asks that the kinetic energy of still water decays. With the
-/// approximate projection of SPEC §3 it does not: the top rows of the
-/// lattice are not held up (the one-step test below) and the energy grows
-/// (the closing note of issue 2: 1.01 → 1.22 J/m). This is the check that
-/// would pass once that is fixed; it is not run by default so that CI stays
-/// green, and it is reported, not hidden.
+/// The kinetic energy of still water should decay. With the approximate
+/// projection (`docs/method.md` §3.3) it does not: the top rows of the
+/// lattice are not held up (the one-step test below) and the mean energy
+/// grows from [1, 1.5) s to [1.5, 2) s (measured 1.01 → 1.22 J/m). This is
+/// the check that would pass once that is fixed; it is not run by default
+/// so that CI stays green, and it is reported, not hidden.
 #[test]
-#[ignore = "known defect: still-water kinetic energy grows with the approximate projection (issue 2 note)"]
+#[ignore = "known defect: the still-water kinetic energy of the approximate projection grows from [1, 1.5) s to [1.5, 2) s"]
 fn still_water_kinetic_energy_decays_with_the_approximate_projection() {
     let o = run(20.0, 2.0, 1.0, config);
     let k1 = mean_over(&o.kinetic, 1.0, 1.5);
@@ -155,7 +155,7 @@ fn still_water_kinetic_energy_decays_with_the_approximate_projection() {
     assert!(k2 < k1, "kinetic energy grew from {k1:.3e} to {k2:.3e} J/m");
 }
 
-/// The same tank with the exact projection (ppe::Projection::Exact): the
+/// The same tank with the exact projection (`docs/method.md` §4): the
 /// kinetic energy decays, and the hydrostatic, no-loss and flat-surface
 /// checks of the approximate test hold too.
 #[test]

@@ -1,4 +1,4 @@
-//! Wall containment (issue 2: "no particle crosses a wall").
+//! Wall containment: no fluid particle crosses a wall.
 //!
 //! Wall particles sit l0 apart. A fluid particle aimed at the gap between two
 //! of them meets each at exactly the collision distance 0.5 l0, so the

@@ -1,18 +1,18 @@
-//! The projection (fractional-step) time step of SPEC §3, as named stages:
-//! predict (viscosity, gravity) → collide → number density and surface →
-//! PPE → correct → check.
+//! The simulation and its fractional-step time step (`docs/method.md` §3),
+//! as named stages: predict (viscosity, gravity) → collide and tank faces →
+//! number density and surface → PPE assembly and solve → correct → check.
 
 use crate::config::{ConfigError, SolverConfig, TimeStep};
 use crate::kernel::LatticeConstants;
 use crate::neighbours::NeighbourList;
 use crate::operators::Operators;
 use crate::particles::{Kind, Particles};
-use crate::ppe::{PpeError, PpeInput, PpeSystem, Projection};
+use crate::ppe::{PpeError, PpeInfo, PpeInput, PpeSystem};
 use crate::Vec2;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
-/// What one step did: the figures every run records (issue: per-step log).
+/// What one step did: the figures every run records in its per-step log.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepRecord {
     /// Step number, from 1.
@@ -146,6 +146,7 @@ impl Simulation {
         let lattice = LatticeConstants::new(config.kernel, config.l0, config.radii);
         let ops = Operators::new(config.kernel, lattice);
         let neighbours = NeighbourList::new(lattice.re_max(), config.skin * config.l0);
+        let ppe = PpeSystem::new(&config);
         let mut sim = Self {
             particles,
             config,
@@ -153,7 +154,7 @@ impl Simulation {
             time: 0.0,
             step: 0,
             neighbours,
-            ppe: PpeSystem::new(),
+            ppe,
             scratch: Vec::new(),
             start_number_density: Vec::new(),
         };
@@ -215,7 +216,7 @@ impl Simulation {
             .reduce(|| 0.0, f64::max)
     }
 
-    /// Δt of the next step (SPEC §3: Cr = Δt V_max / l0 ≤ Cr_target, viscous limit).
+    /// Δt of the next step (`docs/method.md` §3.6: Cr = Δt V_max / l0 ≤ Cr_target, viscous limit).
     pub fn next_dt(&self) -> f64 {
         match self.config.time_step {
             TimeStep::Fixed { dt, .. } => dt,
@@ -257,15 +258,33 @@ impl Simulation {
         rayon::scope(|_| self.step_on_worker())
     }
 
+    /// The stages of one step (`docs/method.md` §3), each timed in `timing`.
     fn step_on_worker(&mut self) -> Result<StepRecord, StepError> {
         let dt = self.next_dt();
         let step = self.step + 1;
         let mut timing = StageTimes::default();
-        let cfg = self.config;
-        let l0 = cfg.l0;
-        let n = self.particles.len();
+        self.predict(dt, &mut timing);
+        self.check_finite(step)?;
+        let wall_contacts = self.collide_and_contain(dt, &mut timing);
+        self.detect_surface(&mut timing);
+        self.assemble_ppe(dt, &mut timing);
+        let info = self.solve_ppe(step, &mut timing)?;
+        let t = Instant::now();
+        self.correct(dt);
+        let (max_speed, courant) = self.check(step, dt)?;
+        // Only a step that passed every check counts.
+        self.step = step;
+        self.time += dt;
+        let record = self.record(dt, max_speed, courant, &info, wall_contacts);
+        timing.correct += t.elapsed();
+        Ok(StepRecord { timing, ..record })
+    }
 
-        // 1. Predict (SPEC §3 step 1): u* = u + Δt (ν ∇²u + g), r* = r + Δt u*.
+    /// The explicit predictor (§3.1): u* = u + Δt (ν ∇²u + g),
+    /// r* = r + Δt u*; with the mixed source, n^k at r^n first.
+    fn predict(&mut self, dt: f64, timing: &mut StageTimes) {
+        let cfg = self.config;
+        let n = self.particles.len();
         let nu = cfg.viscosity.total();
         let mixed = matches!(cfg.ppe.source, crate::ppe::SourceTerm::Mixed { .. });
         let t = Instant::now();
@@ -285,151 +304,149 @@ impl Simulation {
             timing.ppe_assembly += t.elapsed();
         }
         let t = Instant::now();
-        {
-            let ops = &self.ops;
-            let nb = &self.neighbours;
-            let p = &mut self.particles;
-            let (pos, vel, kind) = (&p.pos, &p.vel, &p.kind);
-            self.scratch.clear();
-            self.scratch.resize(n, Vec2::zeros());
-            let gravity = Vec2::new(0.0, -cfg.gravity);
-            self.scratch.par_iter_mut().enumerate().for_each(|(i, a)| {
-                if kind[i] == Kind::Fluid {
-                    *a = gravity;
-                    if nu > 0.0 {
-                        // Walls and dummies carry u = 0: no slip.
-                        *a += ops.laplacian_vec(i, vel, pos, nb.of(i), |_| true) * nu;
-                    }
+        let ops = &self.ops;
+        let nb = &self.neighbours;
+        let p = &mut self.particles;
+        let (pos, vel, kind) = (&p.pos, &p.vel, &p.kind);
+        self.scratch.clear();
+        self.scratch.resize(n, Vec2::zeros());
+        let gravity = Vec2::new(0.0, -cfg.gravity);
+        self.scratch.par_iter_mut().enumerate().for_each(|(i, a)| {
+            if kind[i] == Kind::Fluid {
+                *a = gravity;
+                if nu > 0.0 {
+                    // Walls and dummies carry u = 0: no slip.
+                    *a += ops.laplacian_vec(i, vel, pos, nb.of(i), |_| true) * nu;
+                }
+            }
+        });
+        let acc = &self.scratch;
+        p.vel
+            .par_iter_mut()
+            .zip(p.pos.par_iter_mut())
+            .zip(p.kind.par_iter())
+            .enumerate()
+            .for_each(|(i, ((v, r), &k))| {
+                if k == Kind::Fluid {
+                    *v += acc[i] * dt;
+                    *r += *v * dt;
                 }
             });
-            let acc = &self.scratch;
-            p.vel
-                .par_iter_mut()
-                .zip(p.pos.par_iter_mut())
-                .zip(p.kind.par_iter())
-                .enumerate()
-                .for_each(|(i, ((v, r), &k))| {
-                    if k == Kind::Fluid {
-                        *v += acc[i] * dt;
-                        *r += *v * dt;
-                    }
-                });
-        }
         timing.predict += t.elapsed();
-        self.check_finite(step)?;
+    }
 
-        // 2. Collision at r* (Koshizuka et al. 1998).
+    /// Collision at r* (Koshizuka et al. 1998) and the tank faces
+    /// ([`crate::config::TankWalls`]), §3.5; returns the tank faces' contacts.
+    fn collide_and_contain(&mut self, dt: f64, timing: &mut StageTimes) -> usize {
+        let cfg = self.config;
         if let Some((distance, restitution)) = cfg.collision.parameters() {
             let t = Instant::now();
             self.neighbours.update(&self.particles.pos);
             timing.neighbours += t.elapsed();
             let t = Instant::now();
-            self.collide(distance * l0, restitution, dt);
+            self.collide(distance * cfg.l0, restitution, dt);
             timing.predict += t.elapsed();
         }
-
-        // Tank faces (config::TankWalls): part of the collision stage.
         let t = Instant::now();
         let wall_contacts = match cfg.walls {
             Some(w) => self.contain(&w, dt),
             None => 0,
         };
         timing.predict += t.elapsed();
+        wall_contacts
+    }
 
-        // 3. Number density n* and free surface (SPEC §3 step 2).
+    /// Number density n* at r* and the free-surface flags n* < β n0 (§3.2).
+    fn detect_surface(&mut self, timing: &mut StageTimes) {
         let t = Instant::now();
         self.neighbours.update(&self.particles.pos);
         timing.neighbours += t.elapsed();
         let t = Instant::now();
         self.update_number_density();
-        let threshold = cfg.surface_beta * self.ops.lattice.n0;
-        {
-            let p = &mut self.particles;
-            let nd = &p.number_density;
-            p.surface
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(i, s)| *s = nd[i] < threshold);
-        }
-
-        // 4. PPE (SPEC §3 step 3).
-        let exact = matches!(cfg.ppe.projection, Projection::Exact { .. });
-        {
-            let p = &self.particles;
-            let input = PpeInput {
-                pos: &p.pos,
-                vel: &p.vel,
-                kind: &p.kind,
-                surface: &p.surface,
-                number_density: &p.number_density,
-                gravity: cfg.gravity,
-                start_number_density: &self.start_number_density,
-                neighbours: &self.neighbours,
-                ops: &self.ops,
-                density: cfg.density,
-                dt,
-                source: cfg.ppe.source,
-                relaxation: cfg.ppe.relaxation,
-                compressibility: cfg.ppe.compressibility,
-                projection: cfg.ppe.projection,
-            };
-            self.ppe.assemble(&input);
-        }
+        let threshold = self.config.surface_beta * self.ops.lattice.n0;
+        let p = &mut self.particles;
+        let nd = &p.number_density;
+        p.surface
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, s)| *s = nd[i] < threshold);
         timing.ppe_assembly += t.elapsed();
+    }
+
+    /// Assembles the pressure equation of the projection (§3.3, §4).
+    fn assemble_ppe(&mut self, dt: f64, timing: &mut StageTimes) {
         let t = Instant::now();
+        let cfg = &self.config;
+        let p = &self.particles;
+        let input = PpeInput {
+            pos: &p.pos,
+            vel: &p.vel,
+            kind: &p.kind,
+            surface: &p.surface,
+            number_density: &p.number_density,
+            gravity: cfg.gravity,
+            start_number_density: &self.start_number_density,
+            neighbours: &self.neighbours,
+            ops: &self.ops,
+            density: cfg.density,
+            dt,
+        };
+        self.ppe.get_mut().assemble(&input);
+        timing.ppe_assembly += t.elapsed();
+    }
+
+    /// Solves for the pressure, warm-started from the last one, and clamps
+    /// negative pressures if asked to (§3.3).
+    fn solve_ppe(&mut self, step: usize, timing: &mut StageTimes) -> Result<PpeInfo, StepError> {
+        let t = Instant::now();
+        let ppe = &self.config.ppe;
         let info = self
             .ppe
-            .solve(&cfg.ppe.solver, &mut self.particles.pressure)
+            .get_mut()
+            .solve(&ppe.solver, &mut self.particles.pressure)
             .map_err(|source| StepError::Ppe { step, source })?;
-        if cfg.ppe.clamp_negative {
+        if ppe.clamp_negative {
             self.particles
                 .pressure
                 .par_iter_mut()
                 .for_each(|p| *p = p.max(0.0));
         }
         timing.ppe_solve += t.elapsed();
-        timing.ppe_setup += self.ppe.last_setup_time();
+        timing.ppe_setup += self.ppe.get().assembly().system.last_setup_time();
+        Ok(info)
+    }
 
-        // 5. Correct (SPEC §3 step 4): u' = −(Δt/ρ) ∇p, r += Δt u'.
-        let t = Instant::now();
-        {
-            let ops = &self.ops;
-            let nb = &self.neighbours;
-            let p = &mut self.particles;
-            let (pos, pressure, kind) = (&p.pos, &p.pressure, &p.kind);
-            let scale = -dt / cfg.density;
-            if exact {
-                // The G of the solve itself (ppe::Projection::Exact).
-                self.ppe.exact_gradient(&mut self.scratch);
-                self.scratch.par_iter_mut().for_each(|g| *g *= scale);
-            } else {
-                let (form, corrected) = (cfg.gradient, cfg.gradient_correction);
-                self.scratch.par_iter_mut().enumerate().for_each(|(i, du)| {
-                    *du = if kind[i] == Kind::Fluid {
-                        // Dummies carry no pressure (SPEC §2): they take no part.
-                        let value = |j: usize| kind[j].has_pressure().then(|| pressure[j]);
-                        ops.gradient(i, pos, nb.of(i), form, corrected, value) * scale
-                    } else {
-                        Vec2::zeros()
-                    };
-                });
-            }
-            let du = &self.scratch;
-            p.vel
-                .par_iter_mut()
-                .zip(p.pos.par_iter_mut())
-                .enumerate()
-                .for_each(|(i, (v, r))| {
-                    *v += du[i];
-                    *r += du[i] * dt;
-                });
-        }
+    /// The correction (§3.4): u′ = −(Δt/ρ) ∇p with the projection's
+    /// gradient, u += u′, r += Δt u′.
+    fn correct(&mut self, dt: f64) {
+        let scale = -dt / self.config.density;
+        self.ppe.get().velocity_correction(
+            &self.particles,
+            &self.neighbours,
+            &self.ops,
+            scale,
+            &mut self.scratch,
+        );
+        let du = &self.scratch;
+        let p = &mut self.particles;
+        p.vel
+            .par_iter_mut()
+            .zip(p.pos.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (v, r))| {
+                *v += du[i];
+                *r += du[i] * dt;
+            });
+    }
+
+    /// The stop conditions (§3.7) and the Courant limit of a fixed Δt
+    /// (§3.6); returns the largest fluid speed and the Courant number.
+    fn check(&self, step: usize, dt: f64) -> Result<(f64, f64), StepError> {
         self.check_finite(step)?;
         self.check_bounds(step)?;
-
         let max_speed = self.max_fluid_speed();
-        let courant = dt * max_speed / l0;
-        if let TimeStep::Fixed { max_courant, .. } = cfg.time_step {
+        let courant = dt * max_speed / self.config.l0;
+        if let TimeStep::Fixed { max_courant, .. } = self.config.time_step {
             if courant > max_courant {
                 return Err(StepError::CourantExceeded {
                     step,
@@ -439,9 +456,18 @@ impl Simulation {
                 });
             }
         }
-        // Only a step that passed every check counts.
-        self.step = step;
-        self.time += dt;
+        Ok((max_speed, courant))
+    }
+
+    /// The record of the step just completed (its timing left empty).
+    fn record(
+        &self,
+        dt: f64,
+        max_speed: f64,
+        courant: f64,
+        info: &PpeInfo,
+        wall_contacts: usize,
+    ) -> StepRecord {
         let (kinetic_energy, potential_energy) = self.energy();
         let p = &self.particles;
         let fluid = p.count(Kind::Fluid);
@@ -451,9 +477,8 @@ impl Simulation {
             .zip(&p.surface)
             .filter(|(&k, &s)| k == Kind::Fluid && s)
             .count();
-        timing.correct += t.elapsed();
-        Ok(StepRecord {
-            step,
+        StepRecord {
+            step: self.step,
             time: self.time,
             dt,
             courant,
@@ -467,8 +492,8 @@ impl Simulation {
             wall_contacts,
             kinetic_energy,
             potential_energy,
-            timing,
-        })
+            timing: StageTimes::default(),
+        }
     }
 
     /// Keeps fluid particles on the inner side of the tank faces

@@ -1,5 +1,5 @@
 //! Smoothed-aggregation algebraic multigrid (SA-AMG) as the preconditioner
-//! of the PPE's conjugate gradient (issue 5; SPEC §3 step 3).
+//! of the conjugate gradient (`docs/method.md` §5).
 //!
 //! Method (Vaněk, Mandel & Brezina 1996, Computing 56; the variant of
 //! pyamg's `smoothed_aggregation_solver`):
@@ -23,8 +23,8 @@
 //!
 //! ρ is estimated by a few power iterations from a fixed start vector.
 //!
-//! Why in-house: no crate fitted. faer has no multigrid
-//! (`/work/shared/ECOSYSTEM.md`); scirs2-sparse's SA-AMG brings ndarray and
+//! Why in-house: no crate fitted. faer has no multigrid; scirs2-sparse's
+//! SA-AMG brings ndarray and
 //! its own CSR type and allocates its hierarchy on every setup, while the
 //! PPE matrix changes every step (particles move), so the setup runs on every
 //! solve and must reuse its buffers (no heap allocation in a steady step) and
@@ -32,8 +32,9 @@
 //! [`Hierarchy`] and is reused; parallel loops are per row (each row summed
 //! in a fixed order) and the only reductions are max (exact).
 
+use super::cholesky::DenseCholesky;
+use super::{room, set_len, set_len_for_overwrite, CsrMatrix, SolveError};
 use crate::neighbours::{par_fill_rows, BLOCK};
-use crate::ppe::{CsrMatrix, PpeError};
 use rayon::prelude::*;
 
 /// Strength threshold θ. With r_e = 3.1 l0 a lattice row's off-diagonal
@@ -105,7 +106,7 @@ pub struct Hierarchy {
     levels: Vec<Level>,
     used: usize,
     coarsest: Coarsest,
-    dense: Vec<f64>,
+    dense: DenseCholesky,
     agg: Vec<u32>,
     buf: Vec<(u32, f64)>,
     counts: Vec<usize>,
@@ -115,46 +116,19 @@ pub struct Hierarchy {
     setups: usize,
 }
 
-/// Makes room for `n` elements with 1/4 (and at least 64) slack, growing
-/// geometrically like `Vec::reserve`, so that sizes that wander from step
-/// to step (the PPE's unknowns and nonzeros do, by several per cent) stop
-/// reallocating once warmed up.
-fn room<T>(v: &mut Vec<T>, n: usize) {
-    if v.capacity() < n {
-        v.reserve(n + n / 4 + 64 - v.len());
-    }
-}
-
-/// Length `n` for a buffer that the caller overwrites entirely: only the
-/// part beyond the old length is initialised.
-fn set_len_for_overwrite<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
-    if v.len() >= n {
-        v.truncate(n);
-    } else {
-        room(v, n);
-        v.resize(n, value);
-    }
-}
-
-fn set_len<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
-    v.clear();
-    room(v, n);
-    v.resize(n, value);
-}
-
 impl Hierarchy {
     /// Number of levels of the last setup and, for each, (unknowns, nonzeros).
     pub fn shape(&self, a0: &CsrMatrix) -> Vec<(usize, usize)> {
         (0..self.used)
             .map(|k| {
                 let a = if k == 0 { a0 } else { &self.levels[k].a };
-                (a.n(), a.entries.len())
+                (a.n(), a.nnz())
             })
             .collect()
     }
 
     /// Builds the hierarchy for `a0` (symmetric positive definite, diagonal `diag0`).
-    pub fn setup(&mut self, a0: &CsrMatrix, diag0: &[f64]) -> Result<(), PpeError> {
+    pub fn setup(&mut self, a0: &CsrMatrix, diag0: &[f64]) -> Result<(), SolveError> {
         if self.stripes.len() != STRIPES {
             self.stripes.resize_with(STRIPES, Stripe::default);
         }
@@ -213,7 +187,7 @@ impl Hierarchy {
             if last || nc >= n || nc == 0 {
                 self.used = k + 1;
                 self.coarsest = if n <= MAX_DENSE {
-                    factor_dense(a, &mut self.dense)?;
+                    self.dense.factor(a)?;
                     Coarsest::Dense
                 } else {
                     Coarsest::Smooth
@@ -245,14 +219,10 @@ impl Hierarchy {
             let ac = &next.a;
             set_len(&mut next.diag, nc, 0.0);
             next.diag.par_iter_mut().enumerate().for_each(|(i, d)| {
-                *d = ac
-                    .row(i)
-                    .iter()
-                    .find(|e| e.0 as usize == i)
-                    .map_or(0.0, |e| e.1);
+                *d = ac.diagonal(i);
             });
             if let Some(i) = next.diag.iter().position(|d| !(d.is_finite() && *d > 0.0)) {
-                return Err(PpeError::Breakdown(format!(
+                return Err(SolveError::Breakdown(format!(
                     "multigrid: coarse level {} row {i} has diagonal {:e}",
                     k + 1,
                     next.diag[i]
@@ -283,11 +253,7 @@ impl Hierarchy {
                 .for_each(|(bk, (xo, to))| {
                     for (o, (xi, ti)) in xo.iter_mut().zip(to.iter_mut()).enumerate() {
                         let i = bk * BLOCK + o;
-                        let asb: f64 = a
-                            .row(i)
-                            .iter()
-                            .map(|&(c, v)| v * (s[c as usize] * b[c as usize]))
-                            .sum();
+                        let asb: f64 = a.entries(i).map(|(c, v)| v * (s[c] * b[c])).sum();
                         *xi = s[i] * b[i];
                         *ti = b[i] - asb;
                     }
@@ -300,7 +266,7 @@ impl Hierarchy {
             match self.coarsest {
                 Coarsest::Dense => {
                     lv.x.copy_from_slice(&lv.b);
-                    solve_dense(&self.dense, &mut lv.x);
+                    self.dense.solve(&mut lv.x);
                 }
                 Coarsest::Smooth => {
                     let a = if nl == 1 { a0 } else { &lv.a };
@@ -383,8 +349,7 @@ fn spectral_radius(
                 let i = bk * BLOCK + o;
                 let mut d = 0.0;
                 let mut s = 0.0;
-                for &(c, val) in a.row(i) {
-                    let c = c as usize;
+                for (c, val) in a.entries(i) {
                     if c == i {
                         d += val;
                     } else if keep(i, c, val) {
@@ -420,9 +385,7 @@ fn aggregate(a: &CsrMatrix, diag: &[f64], agg: &mut Vec<u32>) -> usize {
     let n = a.n();
     set_len(agg, n, FREE);
     let row = |i: usize| {
-        a.row(i)
-            .iter()
-            .map(|&(c, v)| (c as usize, v))
+        a.entries(i)
             .filter(move |&(c, v)| c != i && v != 0.0 && v * v >= THETA * THETA * diag[i] * diag[c])
     };
     let mut nc: u32 = 0;
@@ -482,17 +445,16 @@ fn smoothed_prolongator(
     counts: &mut Vec<usize>,
 ) {
     let n = a.n();
-    set_len_for_overwrite(buf, a.entries.len(), (0, 0.0));
+    set_len_for_overwrite(buf, a.nnz(), (0, 0.0));
     set_len(counts, n, 0);
     // Row i into its slot of `buf` (a row of P has at most as many entries
     // as the row of A), then sorted by aggregate and merged in place; the
     // unused tail is marked with column u32::MAX.
     let rp = &a.row_ptr;
-    par_fill_rows(rp, buf, |i, out| {
+    par_fill_rows(rp, &mut buf[..], |i, out| {
         let mut d = 0.0;
         let mut k = 0;
-        for &(c, v) in &a.entries[rp[i]..rp[i + 1]] {
-            let c = c as usize;
+        for (c, v) in a.entries(i) {
             if c == i {
                 d += v;
             } else if v != 0.0 && v * v >= THETA * THETA * diag[i] * diag[c] {
@@ -539,30 +501,33 @@ fn smoothed_prolongator(
         let last = p.row_ptr[i];
         p.row_ptr.push(last + c);
     }
-    set_len_for_overwrite(&mut p.entries, p.row_ptr[n], (0, 0.0));
+    set_len_for_overwrite(&mut p.cols, p.row_ptr[n], 0);
+    set_len_for_overwrite(&mut p.vals, p.row_ptr[n], 0.0);
     let prp = &p.row_ptr;
-    par_fill_rows(prp, &mut p.entries, |i, out| {
-        out.copy_from_slice(&buf[rp[i]..rp[i] + out.len()]);
+    par_fill_rows(prp, (&mut p.cols[..], &mut p.vals[..]), |i, row| {
+        copy_entries(&buf[rp[i]..], row);
     });
 }
 
 /// r = pᵀ (p has `nc` columns); rows of r list fine indices in order.
 fn transpose(p: &CsrMatrix, nc: usize, r: &mut CsrMatrix, cursor: &mut Vec<usize>) {
     set_len(&mut r.row_ptr, nc + 1, 0);
-    for &(c, _) in &p.entries {
+    for &c in &p.cols {
         r.row_ptr[c as usize + 1] += 1;
     }
     for c in 0..nc {
         r.row_ptr[c + 1] += r.row_ptr[c];
     }
-    set_len_for_overwrite(&mut r.entries, p.entries.len(), (0, 0.0));
+    set_len_for_overwrite(&mut r.cols, p.nnz(), 0);
+    set_len_for_overwrite(&mut r.vals, p.nnz(), 0.0);
     cursor.clear();
     room(cursor, nc);
     cursor.extend_from_slice(&r.row_ptr[..nc]);
     for i in 0..p.n() {
-        for &(c, v) in p.row(i) {
-            let k = &mut cursor[c as usize];
-            r.entries[*k] = (i as u32, v);
+        for (c, v) in p.entries(i) {
+            let k = &mut cursor[c];
+            r.cols[*k] = i as u32;
+            r.vals[*k] = v;
             *k += 1;
         }
     }
@@ -585,10 +550,8 @@ fn spgemm(a: &CsrMatrix, b: &CsrMatrix, ncols: usize, c: &mut CsrMatrix, stripes
             for (o, ci) in cnt.iter_mut().enumerate() {
                 let i = s * len + o;
                 st.touched.clear();
-                for &(j, va) in a.row(i) {
-                    let j = j as usize;
-                    for &(col, vb) in b.row(j) {
-                        let col = col as usize;
+                for (j, va) in a.entries(i) {
+                    for (col, vb) in b.entries(j) {
                         if st.mark[col] != i as u32 {
                             st.mark[col] = i as u32;
                             st.acc[col] = va * vb;
@@ -612,67 +575,19 @@ fn spgemm(a: &CsrMatrix, b: &CsrMatrix, ncols: usize, c: &mut CsrMatrix, stripes
     for i in 0..n {
         c.row_ptr[i + 1] += c.row_ptr[i];
     }
-    set_len_for_overwrite(&mut c.entries, c.row_ptr[n], (0, 0.0));
+    set_len_for_overwrite(&mut c.cols, c.row_ptr[n], 0);
+    set_len_for_overwrite(&mut c.vals, c.row_ptr[n], 0.0);
     let (rp, st) = (&c.row_ptr, &*stripes);
-    par_fill_rows(rp, &mut c.entries, |i, out| {
+    par_fill_rows(rp, (&mut c.cols[..], &mut c.vals[..]), |i, row| {
         let s = i / len;
-        let off = rp[i] - rp[s * len];
-        out.copy_from_slice(&st[s].out[off..off + out.len()]);
+        copy_entries(&st[s].out[rp[i] - rp[s * len]..], row);
     });
 }
 
-/// Dense Cholesky A = L Lᵀ of the coarsest level, L stored row-major in `l`.
-fn factor_dense(a: &CsrMatrix, l: &mut Vec<f64>) -> Result<(), PpeError> {
-    let n = a.n();
-    set_len(l, n * n, 0.0);
-    for i in 0..n {
-        for &(c, v) in a.row(i) {
-            let c = c as usize;
-            // Lower triangle only: the Galerkin product is symmetric to
-            // round-off; using one triangle makes the factor exactly so.
-            if c <= i {
-                l[i * n + c] = v;
-            }
-        }
-    }
-    for j in 0..n {
-        let mut d = l[j * n + j];
-        for k in 0..j {
-            d -= l[j * n + k] * l[j * n + k];
-        }
-        if !(d.is_finite() && d > 0.0) {
-            return Err(PpeError::Breakdown(format!(
-                "multigrid: coarsest level ({n} unknowns) not positive definite at pivot {j} ({d:e})"
-            )));
-        }
-        let d = d.sqrt();
-        l[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = l[i * n + j];
-            for k in 0..j {
-                s -= l[i * n + k] * l[j * n + k];
-            }
-            l[i * n + j] = s / d;
-        }
-    }
-    Ok(())
-}
-
-/// x ← A⁻¹ x with the factor of [`factor_dense`].
-fn solve_dense(l: &[f64], x: &mut [f64]) {
-    let n = x.len();
-    for i in 0..n {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[i * n + k] * x[k];
-        }
-        x[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * x[k];
-        }
-        x[i] = s / l[i * n + i];
+/// Copies the first entries of `from` into the columns and values of a row.
+fn copy_entries(from: &[(u32, f64)], (cols, vals): (&mut [u32], &mut [f64])) {
+    for ((c, v), e) in cols.iter_mut().zip(vals.iter_mut()).zip(from) {
+        *c = e.0;
+        *v = e.1;
     }
 }

@@ -1,0 +1,128 @@
+//! Sparse matrices in compressed-row form, stored as a struct of arrays.
+
+use crate::neighbours::BLOCK;
+use rayon::prelude::*;
+
+/// A sparse matrix in compressed-row form: row i holds the columns
+/// `cols[row_ptr[i]..row_ptr[i + 1]]` (ascending) and their values at the
+/// same places of `vals`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CsrMatrix {
+    /// Row offsets, length n + 1.
+    pub row_ptr: Vec<usize>,
+    /// Column of each entry, ascending within each row.
+    pub cols: Vec<u32>,
+    /// Value of each entry.
+    pub vals: Vec<f64>,
+}
+
+impl CsrMatrix {
+    /// Number of rows.
+    pub fn n(&self) -> usize {
+        self.row_ptr.len().saturating_sub(1)
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.cols.len()
+    }
+
+    /// The columns and values of row `i`.
+    #[inline]
+    pub fn row(&self, i: usize) -> (&[u32], &[f64]) {
+        let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
+        (&self.cols[s..e], &self.vals[s..e])
+    }
+
+    /// The (column, value) entries of row `i`, in column order.
+    #[inline]
+    pub fn entries(&self, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let (c, v) = self.row(i);
+        c.iter().zip(v).map(|(&c, &v)| (c as usize, v))
+    }
+
+    /// A_ii, or 0 when row `i` stores no diagonal entry.
+    pub fn diagonal(&self, i: usize) -> f64 {
+        self.entries(i).find(|e| e.0 == i).map_or(0.0, |e| e.1)
+    }
+
+    /// (A x)_i, summed in column order.
+    #[inline]
+    pub fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
+        let (c, v) = self.row(i);
+        c.iter().zip(v).map(|(&c, &v)| v * x[c as usize]).sum()
+    }
+
+    /// y = A x, rows in parallel (each row sums in a fixed order).
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
+            for (k, yi) in out.iter_mut().enumerate() {
+                *yi = self.row_dot(b * BLOCK + k, x);
+            }
+        });
+    }
+
+    /// Empties the matrix and sets it up for rows appended by
+    /// [`CsrMatrix::push_row`].
+    pub fn clear(&mut self) {
+        self.row_ptr.clear();
+        self.row_ptr.push(0);
+        self.cols.clear();
+        self.vals.clear();
+    }
+
+    /// Appends a row of (column, value) entries, columns ascending.
+    pub fn push_row(&mut self, row: &[(u32, f64)]) {
+        self.cols.extend(row.iter().map(|e| e.0));
+        self.vals.extend(row.iter().map(|e| e.1));
+        self.row_ptr.push(self.cols.len());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CsrMatrix;
+
+    /// [[4, −1, 0], [−1, 4, −2], [0, −2, 5]] row by row.
+    fn small() -> CsrMatrix {
+        let mut a = CsrMatrix::default();
+        a.clear();
+        a.push_row(&[(0, 4.0), (1, -1.0)]);
+        a.push_row(&[(0, -1.0), (1, 4.0), (2, -2.0)]);
+        a.push_row(&[(1, -2.0), (2, 5.0)]);
+        a
+    }
+
+    #[test]
+    fn rows_and_products_of_a_small_known_matrix() {
+        let a = small();
+        assert_eq!((a.n(), a.nnz()), (3, 7));
+        assert_eq!(a.row(1), (&[0u32, 1, 2][..], &[-1.0, 4.0, -2.0][..]));
+        assert_eq!(
+            [a.diagonal(0), a.diagonal(1), a.diagonal(2)],
+            [4.0, 4.0, 5.0]
+        );
+        let x = [1.0, 2.0, 3.0];
+        // By hand: 4 − 2 = 2, −1 + 8 − 6 = 1, −4 + 15 = 11.
+        assert_eq!(
+            [a.row_dot(0, &x), a.row_dot(1, &x), a.row_dot(2, &x)],
+            [2.0, 1.0, 11.0]
+        );
+        let mut y = [0.0; 3];
+        a.mul_vec(&x, &mut y);
+        assert_eq!(y, [2.0, 1.0, 11.0]);
+    }
+
+    #[test]
+    fn a_row_without_a_diagonal_entry_has_diagonal_zero() {
+        let mut a = CsrMatrix::default();
+        a.clear();
+        a.push_row(&[(1, 3.0)]);
+        a.push_row(&[]);
+        assert_eq!(a.diagonal(0), 0.0);
+        assert_eq!(a.diagonal(1), 0.0);
+        let mut y = [7.0; 2];
+        a.mul_vec(&[1.0, 2.0], &mut y);
+        assert_eq!(y, [6.0, 0.0]);
+    }
+}

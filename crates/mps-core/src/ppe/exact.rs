@@ -1,0 +1,445 @@
+//! The exact projection (`docs/method.md` §4): GᵀG p = b with G = −Dᵀ the
+//! negative adjoint of the moment-corrected divergence D (§4.1–4.2), so
+//! that the correction is the orthogonal projection of u* and never adds
+//! kinetic energy (§4.6). See [`super::Projection::Exact`].
+//!
+//! The assembly works with Ĝ = G n0 / d. Ĝ maps the unknown pressures to
+//! the gradients at the fluid particles: row i holds M_j⁻¹ a_ij for each
+//! neighbour j with pressure and M_i⁻¹ Σ_j a_ij (every neighbour) for i
+//! itself. A dummy's entries go to its wall particle's column, and its
+//! offset ρ g Δy to the known part Ĥ (§4.3). The right-hand side is the
+//! divergence the correction u′ = −(Δt/ρ) G p must have, times
+//! (ρ/Δt)(n0/d)², minus ĜᵀĤ, since D u′ = (Δt/ρ) GᵀG p with D = −Gᵀ:
+//! −D u* + γ max(0, n^k − n0)/(n0 Δt) (§4.4). The divergence of a wall
+//! particle includes that of its dummies.
+
+use super::{Assembly, PpeInput, PressureProjection};
+use crate::neighbours::NeighbourList;
+use crate::operators::{Operators, CORRECTION_MIN_DET, DIM};
+use crate::particles::{Kind, Particles};
+use crate::Vec2;
+use nalgebra::Matrix2;
+use rayon::prelude::*;
+
+/// Rows or columns of Ĝ: (index, 2-vector) entries.
+type GradientEntries = Vec<Vec<(u32, Vec2)>>;
+
+/// The exact projection: its options, its last assembly (with the rows and
+/// columns of Ĝ, which the correction reuses) and its scratch.
+#[derive(Debug, Clone, Default)]
+pub struct ExactProjection {
+    /// The last assembly.
+    pub assembly: Assembly,
+    stabilisation: f64,
+    gamma: f64,
+    relaxation: f64,
+    /// The wall particle of each dummy (or u32::MAX).
+    owner: Vec<u32>,
+    /// h_d = ρ g (y_wall − y_d) of each dummy with a wall, else 0.
+    hydrostatic_offset: Vec<f64>,
+    /// M_i⁻¹ of each particle (the identity but at fluid particles).
+    minv: Vec<Matrix2<f64>>,
+    /// Rows of Ĝ by particle, columns the unknowns.
+    g_rows: GradientEntries,
+    /// Columns of Ĝ by unknown, rows the fluid particles.
+    g_cols: GradientEntries,
+    /// Ĥ_i, the known part of each gradient.
+    known: Vec<Vec2>,
+    /// d / n0, the factor from Ĝ to G.
+    gradient_scale: f64,
+    /// Rows of ĜᵀĜ + ε K.
+    rows: Vec<Vec<(u32, f64)>>,
+}
+
+thread_local! {
+    /// Per-thread map from a column to its place in the row being assembled
+    /// (u32::MAX: not yet in it), reset after every row.
+    static SLOTS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// a_ij = r_ij w_ij / |r_ij|² (number-density radius), None outside r_e
+/// and for coincident pairs.
+fn moment_weight(pos: &[Vec2], ops: &Operators, i: usize, j: usize) -> Option<Vec2> {
+    let rij = pos[j] - pos[i];
+    let r2 = rij.norm_squared();
+    let w = ops.kernel.weight(r2.sqrt(), ops.lattice.re_n);
+    (w > 0.0 && r2 > 0.0).then(|| rij * (w / r2))
+}
+
+/// The particle whose unknown p_j stands for (§4.3): itself, a dummy's
+/// wall, or none (a dry wall particle, a dummy without a wet wall).
+fn column(inp: &PpeInput<'_>, owner: &[u32], j: usize) -> Option<u32> {
+    match inp.kind[j] {
+        Kind::Fluid => Some(j as u32),
+        // A wall particle short of number density (n* < β n0: above the
+        // waterline or at it) is dry: p = 0 there, as in the approximate
+        // projection. As a node, its D u = 0 would also stop the fluid
+        // from sliding up along the wall.
+        Kind::Wall => (!inp.surface[j]).then_some(j as u32),
+        Kind::Dummy => (owner[j] != u32::MAX).then_some(owner[j]),
+    }
+}
+
+/// Sorts `row` by column (stably) and folds entries of equal columns with
+/// `add`, in their original order: the same bits at any thread count.
+fn merge_sorted<T: Copy>(row: &mut Vec<(u32, T)>, add: impl Fn(&mut T, T)) {
+    row.sort_by_key(|e| e.0);
+    let mut w = 0;
+    for r in 0..row.len() {
+        if w > 0 && row[w - 1].0 == row[r].0 {
+            let v = row[r].1;
+            add(&mut row[w - 1].1, v);
+        } else {
+            row[w] = row[r];
+            w += 1;
+        }
+    }
+    row.truncate(w);
+}
+
+impl ExactProjection {
+    /// The projection with stabilisation ε (§4.5), the weight γ of the
+    /// compression-only density term (§4.4) and that term's relaxation.
+    pub fn new(stabilisation: f64, gamma: f64, relaxation: f64) -> Self {
+        Self {
+            stabilisation,
+            gamma,
+            relaxation,
+            ..Self::default()
+        }
+    }
+
+    /// Number of unknowns of the last assembly.
+    pub fn unknowns(&self) -> usize {
+        self.assembly.unknowns()
+    }
+
+    /// The wall particle whose pressure each dummy takes (nearest, lowest
+    /// index on a tie), and its hydrostatic offset h_d = ρ g (y_wall − y_d),
+    /// so that a hydrostatic field is one the gradient of the fluid next to
+    /// the walls sees whole (§4.3).
+    fn dummy_owners(&mut self, inp: &PpeInput<'_>) {
+        let (pos, nb, kind) = (inp.pos, inp.neighbours, inp.kind);
+        let n = pos.len();
+        self.owner.clear();
+        self.owner.resize(n, u32::MAX);
+        self.owner.par_iter_mut().enumerate().for_each(|(d, o)| {
+            if kind[d] != Kind::Dummy {
+                return;
+            }
+            let mut best = f64::INFINITY;
+            for &j in nb.of(d) {
+                let r2 = (pos[j as usize] - pos[d]).norm_squared();
+                if kind[j as usize] == Kind::Wall && r2 < best {
+                    best = r2;
+                    *o = j;
+                }
+            }
+            // A dry wall particle has p = 0, and so have its dummies.
+            if *o != u32::MAX && inp.surface[*o as usize] {
+                *o = u32::MAX;
+            }
+        });
+        let owner = &self.owner;
+        let (rho, g) = (inp.density, inp.gravity);
+        self.hydrostatic_offset.clear();
+        self.hydrostatic_offset.extend((0..n).map(|d| {
+            if owner[d] == u32::MAX {
+                0.0
+            } else {
+                rho * g * (pos[owner[d] as usize].y - pos[d].y)
+            }
+        }));
+    }
+
+    /// M_i⁻¹ of each fluid particle (identity elsewhere, or where M_i is
+    /// nearly singular): the correction that makes D exact for linear
+    /// velocity fields on a one-sided neighbourhood (§4.1).
+    fn moment_inverses(&mut self, inp: &PpeInput<'_>) {
+        let (pos, nb, kind, ops) = (inp.pos, inp.neighbours, inp.kind, inp.ops);
+        self.minv.clear();
+        self.minv.resize(pos.len(), Matrix2::identity());
+        self.minv.par_iter_mut().enumerate().for_each(|(i, mi)| {
+            if kind[i] != Kind::Fluid {
+                return;
+            }
+            let mut m = Matrix2::<f64>::zeros();
+            for &j in nb.of(i) {
+                let j = j as usize;
+                if let Some(aij) = moment_weight(pos, ops, i, j) {
+                    m += aij * (pos[j] - pos[i]).transpose();
+                }
+            }
+            let m = m * (DIM / ops.lattice.n0);
+            if m.determinant() > CORRECTION_MIN_DET {
+                if let Some(inv) = m.try_inverse() {
+                    *mi = inv;
+                }
+            }
+        });
+    }
+
+    /// Rows of Ĝ by particle column: (column, vector), merged; and the
+    /// known part Ĥ_i = Σ_d h_d a_id of each gradient.
+    fn gradient_rows(&mut self, inp: &PpeInput<'_>) {
+        let (pos, nb, kind, ops) = (inp.pos, inp.neighbours, inp.kind, inp.ops);
+        let n = pos.len();
+        let (owner, minv, hydro) = (&self.owner, &self.minv, &self.hydrostatic_offset);
+        self.g_rows.resize_with(n, Vec::new);
+        self.g_rows.truncate(n);
+        self.known.clear();
+        self.known.resize(n, Vec2::zeros());
+        self.g_rows
+            .par_iter_mut()
+            .zip(self.known.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (row, h))| {
+                row.clear();
+                if kind[i] != Kind::Fluid {
+                    return;
+                }
+                let mut own = Vec2::zeros();
+                for &j in nb.of(i) {
+                    let j = j as usize;
+                    if let Some(aij) = moment_weight(pos, ops, i, j) {
+                        own += aij;
+                        if let Some(c) = column(inp, owner, j) {
+                            let gij = minv[j] * aij;
+                            row.push((c, gij));
+                            if kind[j] == Kind::Dummy {
+                                *h += gij * hydro[j];
+                            }
+                        }
+                    }
+                }
+                if let Some(c) = column(inp, owner, i) {
+                    row.push((c, minv[i] * own));
+                }
+                merge_sorted(row, |x, y| *x += y);
+                // A zero entry (own = 0 on a symmetric neighbourhood) is no
+                // coupling; an isolated particle then has no column and keeps p = 0.
+                row.retain(|e| e.1 != Vec2::zeros());
+            });
+    }
+
+    /// Numbers the columns that some gradient uses, in particle order, and
+    /// turns Ĝ's rows to unknown columns; the columns of Ĝ: for each
+    /// unknown, the fluid rows that use it, in ascending row order.
+    fn gradient_columns(&mut self, n: usize) {
+        let asm = &mut self.assembly;
+        asm.unknown_of.clear();
+        asm.unknown_of.resize(n, u32::MAX);
+        for row in &self.g_rows {
+            for &(c, _) in row {
+                asm.unknown_of[c as usize] = 0;
+            }
+        }
+        asm.particle_of.clear();
+        for k in 0..n {
+            if asm.unknown_of[k] == 0 {
+                asm.unknown_of[k] = asm.particle_of.len() as u32;
+                asm.particle_of.push(k as u32);
+            }
+        }
+        let m = asm.particle_of.len();
+        self.g_cols.resize_with(m, Vec::new);
+        self.g_cols.truncate(m);
+        self.g_cols.iter_mut().for_each(Vec::clear);
+        for (i, row) in self.g_rows.iter_mut().enumerate() {
+            for e in row.iter_mut() {
+                e.0 = asm.unknown_of[e.0 as usize];
+                self.g_cols[e.0 as usize].push((i as u32, e.1));
+            }
+        }
+    }
+
+    /// A = ĜᵀĜ + ε K (§4.2, §4.5), K the graph Laplacian of the Laplacian
+    /// weights among the unknowns, scaled as ĜᵀĜ for smooth fields.
+    fn normal_matrix(&mut self, inp: &PpeInput<'_>) {
+        let (pos, nb, ops) = (inp.pos, inp.neighbours, inp.ops);
+        let (g_rows, g_cols) = (&self.g_rows, &self.g_cols);
+        let asm = &mut self.assembly;
+        let m = asm.particle_of.len();
+        self.rows.resize_with(m, Vec::new);
+        self.rows.truncate(m);
+        let stab = self.stabilisation * 2.0 * ops.lattice.n0 / (DIM * ops.lattice.lambda);
+        let (unknown_of, particle_of) = (&asm.unknown_of, &asm.particle_of);
+        // Row u of ĜᵀĜ: Σ over the rows i using u of g_iu · g_il.
+        self.rows.par_iter_mut().enumerate().for_each(|(u, row)| {
+            row.clear();
+            SLOTS.with(|slots| {
+                let mut slot = slots.borrow_mut();
+                if slot.len() < m {
+                    slot.resize(m, u32::MAX);
+                }
+                // Sum into the row in visiting order, each column at the slot
+                // of its first contribution (the same bits at any thread count).
+                let mut add = |l: u32, v: f64| match slot[l as usize] {
+                    u32::MAX => {
+                        slot[l as usize] = row.len() as u32;
+                        row.push((l, v));
+                    }
+                    at => row[at as usize].1 += v,
+                };
+                for &(i, giu) in &g_cols[u] {
+                    for &(l, gil) in &g_rows[i as usize] {
+                        add(l, giu.dot(&gil));
+                    }
+                }
+                if stab > 0.0 {
+                    let k = particle_of[u] as usize;
+                    let mut diag = 0.0;
+                    for &v in nb.of(k) {
+                        let v = v as usize;
+                        if unknown_of[v] != u32::MAX {
+                            let w = ops.weight_lap((pos[v] - pos[k]).norm());
+                            if w > 0.0 {
+                                add(unknown_of[v], -stab * w);
+                                diag += stab * w;
+                            }
+                        }
+                    }
+                    add(u as u32, diag);
+                }
+                for e in row.iter() {
+                    slot[e.0 as usize] = u32::MAX;
+                }
+            });
+            // Columns are unique now: any sort gives the same order.
+            row.sort_unstable_by_key(|e| e.0);
+        });
+        let a = &mut asm.system.matrix;
+        a.clear();
+        for row in &self.rows {
+            a.push_row(row);
+        }
+        asm.system.diagonal_from_matrix();
+    }
+
+    /// b_u = (ρ/Δt)(n0/d)² target_u − (ĜᵀĤ)_u, the target −D u* plus the
+    /// compression-only density term at the fluid particles (§4.4).
+    fn source_term(&mut self, inp: &PpeInput<'_>) {
+        let (nb, kind, ops) = (inp.neighbours, inp.kind, inp.ops);
+        let lat = ops.lattice;
+        let (rho, dt) = (inp.density, inp.dt);
+        let c = DIM / lat.n0;
+        self.gradient_scale = c;
+        let (g_cols, known, minv) = (&self.g_cols, &self.known, &self.minv);
+        let asm = &mut self.assembly;
+        let m = asm.particle_of.len();
+        let rhs = &mut asm.system.rhs;
+        rhs.resize(m, 0.0);
+        rhs.par_iter_mut().enumerate().for_each(|(u, b)| {
+            *b = -g_cols[u]
+                .iter()
+                .map(|&(i, giu)| giu.dot(&known[i as usize]))
+                .sum::<f64>();
+        });
+        // −D u* of each particle, added to its column's unknown.
+        let relaxation = self.relaxation;
+        let compression = |n: f64| relaxation * (n - lat.n0) / (lat.n0 * dt);
+        for (k, &kind_k) in kind.iter().enumerate() {
+            let Some(col) = column(inp, &self.owner, k) else {
+                continue;
+            };
+            let u = asm.unknown_of[col as usize];
+            if u == u32::MAX {
+                continue;
+            }
+            let mut target = 0.0;
+            for &j in nb.of(k) {
+                if let Some(akj) = moment_weight(inp.pos, ops, k, j as usize) {
+                    target -= (inp.vel[j as usize] - inp.vel[k]).dot(&(minv[k] * akj));
+                }
+            }
+            target *= c;
+            // The density term at fluid particles only: a wall particle's
+            // number density is short wherever the fluid is, by design.
+            if col as usize == k && kind_k == Kind::Fluid {
+                target += self.gamma * compression(inp.start_number_density[k]).max(0.0);
+            }
+            rhs[u as usize] += (rho / dt) * target / (c * c);
+        }
+    }
+
+    /// G p at every fluid particle after a solve: the operator of that
+    /// solve, (d/n0)(Ĝ p + Ĥ), written to `out` (zero for other particles).
+    pub fn gradient(&self, out: &mut [Vec2]) {
+        let c = self.gradient_scale;
+        let (x, rows, known) = (&self.assembly.system.x, &self.g_rows, &self.known);
+        out.par_iter_mut().enumerate().for_each(|(i, g)| {
+            *g = match rows.get(i) {
+                Some(row) if !row.is_empty() || known[i] != Vec2::zeros() => {
+                    (row.iter()
+                        .map(|&(u, giu)| giu * x[u as usize])
+                        .sum::<Vec2>()
+                        + known[i])
+                        * c
+                }
+                _ => Vec2::zeros(),
+            };
+        });
+    }
+
+    /// D̃ u = −Gᵀ u at every unknown of the last assembly (a wall's includes
+    /// its dummies'), for velocities `vel` of the fluid particles: the
+    /// divergence this projection drives to zero.
+    pub fn divergence(&self, vel: &[Vec2], out: &mut Vec<f64>) {
+        let c = self.gradient_scale;
+        out.clear();
+        out.extend(self.g_cols.iter().map(|col| {
+            -c * col
+                .iter()
+                .map(|&(i, giu)| giu.dot(&vel[i as usize]))
+                .sum::<f64>()
+        }));
+    }
+}
+
+impl PressureProjection for ExactProjection {
+    /// Assembles A = ĜᵀĜ + ε K and b (§4.2–4.5).
+    fn assemble(&mut self, inp: &PpeInput<'_>) {
+        self.dummy_owners(inp);
+        self.moment_inverses(inp);
+        self.gradient_rows(inp);
+        self.gradient_columns(inp.pos.len());
+        self.normal_matrix(inp);
+        self.source_term(inp);
+        // No pinning: a group with a free surface or a wall has no null space
+        // to remove, since a constant pressure then moves the particles whose
+        // neighbourhood is one-sided. (A sealed, perfectly regular box would
+        // leave GᵀG singular; CG then stops with an error.)
+        self.assembly.pinning.clear();
+    }
+
+    fn assembly(&self) -> &Assembly {
+        &self.assembly
+    }
+
+    fn assembly_mut(&mut self) -> &mut Assembly {
+        &mut self.assembly
+    }
+
+    /// Gives every dummy particle the pressure of its wall particle plus
+    /// ρ g Δy (§4.3).
+    fn extend_to_dummies(&self, pressure: &mut [f64]) {
+        for (d, &o) in self.owner.iter().enumerate() {
+            if o != u32::MAX {
+                pressure[d] = pressure[o as usize] + self.hydrostatic_offset[d];
+            }
+        }
+    }
+
+    /// The G of the solve itself ([`ExactProjection::gradient`]).
+    fn velocity_correction(
+        &self,
+        _particles: &Particles,
+        _neighbours: &NeighbourList,
+        _ops: &Operators,
+        scale: f64,
+        out: &mut [Vec2],
+    ) {
+        self.gradient(out);
+        out.par_iter_mut().for_each(|g| *g *= scale);
+    }
+}

@@ -1,0 +1,449 @@
+//! The pressure Poisson equation (`docs/method.md` §3.3 and §4): the two
+//! projections behind one interface, [`PressureProjection`].
+//!
+//! - [`ApproximateProjection`] (§3.3): the MPS Laplacian of the pressure
+//!   equals the source, p = 0 on the particles flagged as free surface.
+//! - [`ExactProjection`] (§4): GᵀG p = b with G = −Dᵀ the adjoint of the
+//!   moment-corrected divergence, so that the correction is the orthogonal
+//!   projection of u*.
+//!
+//! Each assembles a [`LinearSystem`] over its unknowns ([`Assembly`]), which
+//! the solvers of [`crate::linsolve`] solve, and says how the pressure moves
+//! the particles ([`PressureProjection::velocity_correction`]). Which one a
+//! simulation uses is chosen once, in [`PpeSystem::new`].
+
+mod approximate;
+mod exact;
+
+pub use approximate::ApproximateProjection;
+pub use exact::ExactProjection;
+
+use crate::config::SolverConfig;
+use crate::linsolve::{LinearSystem, Pinning, SolveError};
+use crate::neighbours::NeighbourList;
+use crate::operators::{Operators, DIM};
+use crate::particles::{Kind, Particles};
+use crate::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// The right-hand side S of the PPE.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SourceTerm {
+    /// S = −(ρ / Δt²)(n* − n0) / n0 (SPEC §3; Koshizuka & Oka 1996).
+    #[default]
+    NumberDensity,
+    /// S = (ρ / Δt) ∇·u* − γ (ρ / Δt²)(n^k − n0) / n0: the velocity
+    /// divergence at r*, plus a weighted density term with the number
+    /// density n^k at the start of the step that corrects the drift of n.
+    ///
+    /// References: Tanaka, M. & Masunaga, T. (2010), J. Comput. Phys. 229;
+    /// Kondo, M. & Koshizuka, S. (2011), Int. J. Numer. Meth. Fluids 65.
+    Mixed {
+        /// γ, dimensionless, typically 0.01–0.05.
+        gamma: f64,
+    },
+}
+
+/// Which operator the pressure solve inverts, and where p = 0 is imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Projection {
+    /// SPEC §3: the MPS Laplacian of SPEC §2, p = 0 on the particles flagged
+    /// as free surface, and the gradient form of
+    /// [`crate::SolverConfig::gradient`] in the correction. The Laplacian is
+    /// not the divergence of that gradient, so the projection is approximate,
+    /// and a lattice of still water is not at rest in it: its top rows fall
+    /// (reports/still_water.md).
+    #[default]
+    Approximate,
+    /// The divergence D of SPEC §2, corrected to be exact for linear
+    /// velocity fields, and its negative adjoint G = −Dᵀ:
+    ///
+    /// ```text
+    ///   (D u)_i = (d/n0) Σ_j (u_j − u_i)·M_i⁻¹ a_ij,   a_ij = r_ij w_ij / |r_ij|²
+    ///   (G p)_i = (d/n0) Σ_j (p_i M_i⁻¹ + p_j M_j⁻¹) a_ij
+    /// ```
+    ///
+    /// M_i = (d/n0) Σ_j a_ij r_ijᵀ the moment matrix of a fluid particle (the
+    /// identity on the full lattice, where this is the plain divergence and
+    /// [`crate::GradientForm::Symmetric`]; the identity for walls and dummies
+    /// and where M_i is nearly singular). The PPE is GᵀG p = b for every
+    /// fluid particle and every wall particle within reach of the fluid, G is
+    /// the correction, and the correction is then the least-squares
+    /// (orthogonal) projection of u* in the particle-mass inner product, which
+    /// never adds kinetic energy. Without M_i⁻¹, D of a divergence-free linear
+    /// field is not zero on the one-sided neighbourhood of the free surface,
+    /// and the projection takes energy out of a moving wave at every step.
+    ///
+    /// - Free surface: no fluid particle is flagged. In G a missing neighbour acts
+    ///   as one with p_j = −p_i, so p = 0 holds half a spacing beyond the
+    ///   outermost particles, where the surface is.
+    /// - Walls: D u = 0 at a wet wall particle (n* ≥ β n0) keeps the fluid
+    ///   out; each of its dummies takes its pressure plus ρ g Δy, so a
+    ///   hydrostatic field is whole next to the walls. Dry wall particles
+    ///   (above or at the waterline) and their dummies have p = 0.
+    /// - Source: the divergence of u*, and γ ρ max(0, n^k − n0)/(n0 Δt²) of
+    ///   [`SourceTerm::Mixed`] at the fluid particles, which pushes
+    ///   compressed particles apart but never pulls the surface in.
+    /// - `stabilisation` ε adds ε K, K the graph Laplacian of the Laplacian
+    ///   weights, scaled as GᵀG: G has near-null modes that alternate from
+    ///   one particle row or column to the next, and without ε K they grow as
+    ///   the particles move (in still water, from round-off to 0.5 J/m
+    ///   within 0.4 s). The correction then leaves a divergence of order
+    ///   ε K p instead of 0 (tests/ppe.rs measures it), and still removes
+    ///   energy: with q = (Δt/ρ) p, ‖u‖² falls by ‖G q‖² + 2 qᵀ(ε K) q.
+    ///
+    /// Negative pressures are kept (`clamp_negative` must be false): a clamp
+    /// would undo the projection. A has the wider stencil of neighbours of
+    /// neighbours (radius 2 r_e); a step costs 1.6–2.8 times one of
+    /// [`Projection::Approximate`] in moving scenes and about 4 times in
+    /// still water (reports/still_water.md, reports/performance.md).
+    ///
+    /// References: Cummins, S. J. & Rudman, M. (1999), J. Comput. Phys. 152,
+    /// 584–607 (exact and approximate projections for particle methods).
+    Exact {
+        /// ε, dimensionless, in (0, 1]. Default 0.05.
+        #[serde(default = "default_stabilisation")]
+        stabilisation: f64,
+    },
+}
+
+fn default_stabilisation() -> f64 {
+    0.05
+}
+
+impl Projection {
+    /// [`Projection::Exact`] with the default ε.
+    pub fn exact() -> Self {
+        Projection::Exact {
+            stabilisation: default_stabilisation(),
+        }
+    }
+}
+
+/// The preconditioner of the conjugate-gradient solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Preconditioner {
+    /// Diagonal scaling. Iterations grow like N^0.5 (reports/performance.md).
+    Jacobi,
+    /// One V(1,1) cycle of smoothed-aggregation algebraic multigrid
+    /// (Vaněk, Mandel & Brezina 1996), rebuilt for every solve; see
+    /// `amg.rs`. Iterations stay about flat as N grows. The default: faster
+    /// than Jacobi from 2 k particles up (reports/performance.md).
+    #[default]
+    SmoothedAggregation,
+}
+
+/// The linear solver of the PPE.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LinearSolver {
+    /// Preconditioned conjugate gradient, warm-started from the previous
+    /// pressure; converged when ‖b − A p‖ ≤ tolerance ‖b‖.
+    ConjugateGradient {
+        /// Relative residual tolerance. Default 1e-8.
+        #[serde(default = "default_tolerance")]
+        tolerance: f64,
+        /// Iteration cap; reaching it is a [`PpeError::NotConverged`]. Default 10 000.
+        #[serde(default = "default_max_iterations")]
+        max_iterations: usize,
+        /// Default smoothed aggregation.
+        #[serde(default)]
+        preconditioner: Preconditioner,
+    },
+    /// Sparse Cholesky factorisation (faer), exact up to round-off.
+    Cholesky,
+}
+
+fn default_tolerance() -> f64 {
+    1e-8
+}
+fn default_max_iterations() -> usize {
+    10_000
+}
+
+impl Default for LinearSolver {
+    fn default() -> Self {
+        LinearSolver::ConjugateGradient {
+            tolerance: default_tolerance(),
+            max_iterations: default_max_iterations(),
+            preconditioner: Preconditioner::SmoothedAggregation,
+        }
+    }
+}
+
+/// What a solve did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PpeInfo {
+    /// Number of unknowns (fluid and wall particles off the surface).
+    pub unknowns: usize,
+    /// Iterations (0 for Cholesky or a zero right-hand side).
+    pub iterations: usize,
+    /// Final relative residual ‖b − A p‖ / ‖b‖.
+    pub residual: f64,
+    /// Groups of unknowns without a surface particle, pinned to p = 0.
+    pub pinned_groups: usize,
+}
+
+/// A failed pressure solve.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PpeError {
+    /// CG reached its iteration cap.
+    #[error("PPE did not converge: relative residual {residual:.3e} after {iterations} iterations (tolerance {tolerance:.1e}); raise numerics.ppe max_iterations, loosen the tolerance, or reduce the time step")]
+    NotConverged {
+        /// Iterations done.
+        iterations: usize,
+        /// Relative residual reached.
+        residual: f64,
+        /// Tolerance asked for.
+        tolerance: f64,
+    },
+    /// The factorisation or the iteration broke down (matrix not SPD or non-finite values).
+    #[error("PPE solver broke down: {0}")]
+    Breakdown(String),
+}
+
+impl From<SolveError> for PpeError {
+    fn from(e: SolveError) -> Self {
+        match e {
+            SolveError::NotConverged {
+                iterations,
+                residual,
+                tolerance,
+            } => PpeError::NotConverged {
+                iterations,
+                residual,
+                tolerance,
+            },
+            SolveError::Breakdown(what) => PpeError::Breakdown(what),
+        }
+    }
+}
+
+/// The particle state one assembly reads. The options (source, relaxation,
+/// compressibility, stabilisation) belong to the projection, given when it
+/// is made.
+#[derive(Debug, Clone, Copy)]
+pub struct PpeInput<'a> {
+    /// Positions r*, m.
+    pub pos: &'a [Vec2],
+    /// Velocities u*, m/s (used by the divergence sources).
+    pub vel: &'a [Vec2],
+    /// Kinds.
+    pub kind: &'a [Kind],
+    /// Free-surface flags (p = 0 in the approximate projection; dry wall
+    /// particles in the exact one).
+    pub surface: &'a [bool],
+    /// Number density n* at r*.
+    pub number_density: &'a [f64],
+    /// Number density n^k at the start of the step (used by [`SourceTerm::Mixed`]).
+    pub start_number_density: &'a [f64],
+    /// Neighbour lists valid at r*.
+    pub neighbours: &'a NeighbourList,
+    /// The operator weights.
+    pub ops: &'a Operators,
+    /// Density ρ, kg/m³.
+    pub density: f64,
+    /// Gravity g, m/s², acting in −y (hydrostatic extrapolation to the
+    /// dummies in [`ExactProjection`]).
+    pub gravity: f64,
+    /// Time step Δt, s.
+    pub dt: f64,
+}
+
+/// Parallelism of a Cholesky solve: sequential, so that results do not
+/// depend on the thread count.
+const CHOLESKY_PARALLELISM: faer::Par = faer::Par::Seq;
+
+/// An assembled system over its unknowns: which particle each unknown is,
+/// the linear system, and the unknowns pinned to p = 0.
+#[derive(Debug, Clone, Default)]
+pub struct Assembly {
+    /// A, b and the solution over the unknowns, with the solvers' buffers.
+    pub system: LinearSystem,
+    /// Particle index of each unknown.
+    pub particle_of: Vec<u32>,
+    /// Unknown index of each particle, or `u32::MAX`.
+    pub unknown_of: Vec<u32>,
+    /// Groups without a fixed pressure and the unknown pinned in each.
+    pub pinning: Pinning,
+}
+
+impl Assembly {
+    /// Number of unknowns of the last assembly.
+    pub fn unknowns(&self) -> usize {
+        self.particle_of.len()
+    }
+
+    /// Numbers the particles for which `is_unknown` holds, in particle order.
+    fn number_unknowns(&mut self, n: usize, is_unknown: impl Fn(usize) -> bool) {
+        self.unknown_of.clear();
+        self.unknown_of.resize(n, u32::MAX);
+        self.particle_of.clear();
+        for i in 0..n {
+            if is_unknown(i) {
+                self.unknown_of[i] = self.particle_of.len() as u32;
+                self.particle_of.push(i as u32);
+            }
+        }
+    }
+
+    /// Solves A p = b. `pressure` holds the initial guess for each particle
+    /// on entry (warm start) and the solution on exit; every particle that
+    /// is not an unknown gets 0.
+    pub fn solve(
+        &mut self,
+        solver: &LinearSolver,
+        pressure: &mut [f64],
+    ) -> Result<PpeInfo, PpeError> {
+        let m = self.unknowns();
+        let sys = &mut self.system;
+        let particle = |u: usize| self.particle_of[u];
+        if let Some(u) = sys.rhs.iter().position(|b| !b.is_finite()) {
+            return Err(PpeError::Breakdown(format!(
+                "the source term of particle {} is not finite (coincident particles or a blow-up)",
+                particle(u)
+            )));
+        }
+        if let Some(u) = sys.diag.iter().position(|d| !(d.is_finite() && *d > 0.0)) {
+            return Err(PpeError::Breakdown(format!(
+                "the row of particle {} has diagonal {:e}",
+                particle(u),
+                sys.diag[u]
+            )));
+        }
+        sys.x.clear();
+        sys.x
+            .extend(self.particle_of.iter().map(|&i| pressure[i as usize]));
+        if let Some(u) = sys.x.iter().position(|x| !x.is_finite()) {
+            return Err(PpeError::Breakdown(format!(
+                "the initial pressure of particle {} is not finite",
+                particle(u)
+            )));
+        }
+        for &u in &self.pinning.pinned {
+            sys.x[u as usize] = 0.0;
+        }
+        let mut info = PpeInfo {
+            unknowns: m,
+            pinned_groups: self.pinning.pinned.len(),
+            ..PpeInfo::default()
+        };
+        if m > 0 {
+            let stats = sys.solve(solver, CHOLESKY_PARALLELISM)?;
+            info.iterations = stats.iterations;
+            info.residual = stats.residual;
+        }
+        pressure.iter_mut().for_each(|p| *p = 0.0);
+        for (u, &i) in self.particle_of.iter().enumerate() {
+            pressure[i as usize] = sys.x[u];
+        }
+        Ok(info)
+    }
+}
+
+/// One way of solving for the pressure and correcting the velocity: the
+/// interface the time step sees (`docs/method.md` §3.3–3.4 and §4).
+pub trait PressureProjection {
+    /// Assembles A and b from the particles.
+    fn assemble(&mut self, inp: &PpeInput<'_>);
+
+    /// The last assembly.
+    fn assembly(&self) -> &Assembly;
+
+    /// The last assembly, to solve it.
+    fn assembly_mut(&mut self) -> &mut Assembly;
+
+    /// Gives the particles that are not unknowns but carry pressure their
+    /// value after a solve (the dummies of the exact projection).
+    fn extend_to_dummies(&self, pressure: &mut [f64]);
+
+    /// `out_i` = `scale` (∇p)_i at every fluid particle, with the gradient
+    /// this projection corrects with, and zero for the other particles.
+    fn velocity_correction(
+        &self,
+        particles: &Particles,
+        neighbours: &NeighbourList,
+        ops: &Operators,
+        scale: f64,
+        out: &mut [Vec2],
+    );
+
+    /// Solves the last assembly and extends the pressure to the dummies.
+    /// `pressure` holds the initial guess on entry and the solution on exit.
+    fn solve(&mut self, solver: &LinearSolver, pressure: &mut [f64]) -> Result<PpeInfo, PpeError> {
+        let info = self.assembly_mut().solve(solver, pressure)?;
+        self.extend_to_dummies(pressure);
+        Ok(info)
+    }
+}
+
+/// The projection of a simulation, chosen once from the options.
+#[derive(Debug, Clone)]
+pub enum PpeSystem {
+    /// [`Projection::Approximate`].
+    Approximate(ApproximateProjection),
+    /// [`Projection::Exact`].
+    Exact(ExactProjection),
+}
+
+impl PpeSystem {
+    /// The projection `cfg.ppe.projection` with the options of `cfg`
+    /// (validated: the exact projection comes with the mixed source).
+    pub fn new(cfg: &SolverConfig) -> Self {
+        let ppe = &cfg.ppe;
+        match (ppe.projection, ppe.source) {
+            (Projection::Approximate, source) => {
+                PpeSystem::Approximate(ApproximateProjection::new(
+                    source,
+                    ppe.relaxation,
+                    ppe.compressibility,
+                    cfg.gradient,
+                    cfg.gradient_correction,
+                ))
+            }
+            (Projection::Exact { stabilisation }, SourceTerm::Mixed { gamma }) => {
+                PpeSystem::Exact(ExactProjection::new(stabilisation, gamma, ppe.relaxation))
+            }
+            (Projection::Exact { .. }, SourceTerm::NumberDensity) => {
+                unreachable!(
+                    "SolverConfig::validate refuses the exact projection without the mixed source"
+                )
+            }
+        }
+    }
+
+    /// The projection itself.
+    pub fn get(&self) -> &dyn PressureProjection {
+        match self {
+            PpeSystem::Approximate(p) => p,
+            PpeSystem::Exact(p) => p,
+        }
+    }
+
+    /// The projection itself, to assemble and solve.
+    pub fn get_mut(&mut self) -> &mut dyn PressureProjection {
+        match self {
+            PpeSystem::Approximate(p) => p,
+            PpeSystem::Exact(p) => p,
+        }
+    }
+}
+
+/// <∇·u>_i = (d / n0) Σ_{j≠i} (u_j − u_i)·r_ij w_ij / |r_ij|² (number-density radius).
+pub fn divergence(i: usize, vel: &[Vec2], pos: &[Vec2], nbrs: &[u32], ops: &Operators) -> f64 {
+    let re = ops.lattice.re_n;
+    let mut s = 0.0;
+    for &j in nbrs {
+        let j = j as usize;
+        let rij = pos[j] - pos[i];
+        let r2 = rij.norm_squared();
+        let w = ops.kernel.weight(r2.sqrt(), re);
+        if w > 0.0 && r2 > 0.0 {
+            s += (vel[j] - vel[i]).dot(&rij) * w / r2;
+        }
+    }
+    s * DIM / ops.lattice.n0
+}
