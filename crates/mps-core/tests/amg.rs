@@ -4,9 +4,9 @@
 //! one and two threads.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{ApproximateProjection, PpeInput, Preconditioner, SourceTerm};
+use mps_core::ppe::{ApproximateProjection, PpeInput, Preconditioner};
 use mps_core::{
-    GradientForm, Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators,
+    Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators,
     Particles, PressureProjection, Radii, Simulation, SolverConfig, Vec2,
 };
 use rand::{Rng, SeedableRng};
@@ -40,13 +40,7 @@ fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, Approxima
         p.number_density[i] = ops.number_density(i, &p.pos, nb.of(i));
         p.surface[i] = p.number_density[i] < 0.97 * ops.lattice.n0;
     }
-    let mut sys = ApproximateProjection::new(
-        SourceTerm::NumberDensity,
-        1.0,
-        0.0,
-        GradientForm::default(),
-        false,
-    );
+    let mut sys = ApproximateProjection::default();
     sys.assemble(&PpeInput {
         pos: &p.pos,
         vel: &p.vel,

@@ -2,9 +2,9 @@
 //! against the Laplacian applied directly. Plus the droplet case.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{ApproximateProjection, ExactProjection, PpeInput, SourceTerm};
+use mps_core::ppe::{ApproximateProjection, ExactProjection, PpeInput};
 use mps_core::{
-    GradientForm, Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators,
+    Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators,
     Particles, PressureProjection, Radii, Vec2,
 };
 use rand::{Rng, SeedableRng};
@@ -60,13 +60,7 @@ fn input<'a>(s: &'a Setup, vel: &'a [Vec2], gravity: f64, dt: f64) -> PpeInput<'
 }
 
 fn assemble(s: &Setup, dt: f64) -> ApproximateProjection {
-    let mut sys = ApproximateProjection::new(
-        SourceTerm::NumberDensity,
-        1.0,
-        0.0,
-        GradientForm::default(),
-        false,
-    );
+    let mut sys = ApproximateProjection::default();
     sys.assemble(&input(s, &s.p.vel, 9.81, dt));
     sys
 }

@@ -16,6 +16,7 @@
 //! pressure fixed by pinning its lowest-index particle to p = 0 (§5).
 
 use super::{divergence, Assembly, PpeInput, PressureProjection, SourceTerm};
+use crate::config::PpeOptions;
 use crate::neighbours::{par_fill_rows, NeighbourList};
 use crate::operators::{GradientForm, Operators};
 use crate::particles::{Kind, Particles};
@@ -24,7 +25,7 @@ use rayon::prelude::*;
 
 /// The approximate projection: its options, its last assembly and its
 /// scratch, kept between steps.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ApproximateProjection {
     /// The last assembly.
     pub assembly: Assembly,
@@ -52,12 +53,14 @@ impl ApproximateProjection {
         corrected: bool,
     ) -> Self {
         Self {
+            assembly: Assembly::default(),
             source,
             relaxation,
             compressibility,
             gradient: form,
             gradient_correction: corrected,
-            ..Self::default()
+            dirichlet: Vec::new(),
+            counts: Vec::new(),
         }
     }
 
@@ -206,6 +209,22 @@ impl ApproximateProjection {
             };
             *b = -source / f;
         });
+    }
+}
+
+impl Default for ApproximateProjection {
+    /// The default options of [`PpeOptions`] and [`GradientForm`]: the
+    /// number-density source, relaxation 1, no compressibility, the
+    /// minimum-value gradient without correction.
+    fn default() -> Self {
+        let ppe = PpeOptions::default();
+        Self::new(
+            ppe.source,
+            ppe.relaxation,
+            ppe.compressibility,
+            GradientForm::default(),
+            false,
+        )
     }
 }
 

@@ -26,7 +26,7 @@ type GradientEntries = Vec<Vec<(u32, Vec2)>>;
 
 /// The exact projection: its options, its last assembly (with the rows and
 /// columns of Ĝ, which the correction reuses) and its scratch.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ExactProjection {
     /// The last assembly.
     pub assembly: Assembly,
@@ -102,10 +102,18 @@ impl ExactProjection {
     /// compression-only density term (§4.4) and that term's relaxation.
     pub fn new(stabilisation: f64, gamma: f64, relaxation: f64) -> Self {
         Self {
+            assembly: Assembly::default(),
             stabilisation,
             gamma,
             relaxation,
-            ..Self::default()
+            owner: Vec::new(),
+            hydrostatic_offset: Vec::new(),
+            minv: Vec::new(),
+            g_rows: Vec::new(),
+            g_cols: Vec::new(),
+            known: Vec::new(),
+            gradient_scale: 0.0,
+            rows: Vec::new(),
         }
     }
 
