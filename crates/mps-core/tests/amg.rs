@@ -6,8 +6,8 @@
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::ppe::{ApproximateProjection, PpeInput, Preconditioner};
 use mps_core::{
-    Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators,
-    Particles, PressureProjection, Radii, Simulation, SolverConfig, Vec2,
+    Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators, Particles,
+    PressureProjection, Radii, Simulation, SolverConfig, Vec2,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

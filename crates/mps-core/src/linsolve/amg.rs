@@ -247,17 +247,11 @@ impl Hierarchy {
             let lv = &mut lo[k];
             let a = if k == 0 { a0 } else { &lv.a };
             let (b, s) = (&lv.b, &lv.smooth);
-            lv.x.par_chunks_mut(BLOCK)
-                .zip(lv.t.par_chunks_mut(BLOCK))
-                .enumerate()
-                .for_each(|(bk, (xo, to))| {
-                    for (o, (xi, ti)) in xo.iter_mut().zip(to.iter_mut()).enumerate() {
-                        let i = bk * BLOCK + o;
-                        let asb: f64 = a.entries(i).map(|(c, v)| v * (s[c] * b[c])).sum();
-                        *xi = s[i] * b[i];
-                        *ti = b[i] - asb;
-                    }
-                });
+            for_each_row(&mut lv.x, &mut lv.t, |i, xi, ti| {
+                let asb: f64 = a.entries(i).map(|(c, v)| v * (s[c] * b[c])).sum();
+                *xi = s[i] * b[i];
+                *ti = b[i] - asb;
+            });
             lv.r.mul_vec(&lv.t, &mut hi[0].b);
         }
         // Coarsest.
@@ -279,20 +273,26 @@ impl Hierarchy {
             let (lo, hi) = self.levels.split_at_mut(k + 1);
             let lv = &mut lo[k];
             let (p, ap, s, xc) = (&lv.p, &lv.ap, &lv.smooth, &hi[0].x);
-            lv.x.par_chunks_mut(BLOCK)
-                .zip(lv.t.par_chunks_mut(BLOCK))
-                .enumerate()
-                .for_each(|(bk, (xo, to))| {
-                    for (o, (xi, ti)) in xo.iter_mut().zip(to.iter_mut()).enumerate() {
-                        let i = bk * BLOCK + o;
-                        let t = *ti - ap.row_dot(i, xc);
-                        *xi += p.row_dot(i, xc) + s[i] * t;
-                        *ti = t;
-                    }
-                });
+            for_each_row(&mut lv.x, &mut lv.t, |i, xi, ti| {
+                let t = *ti - ap.row_dot(i, xc);
+                *xi += p.row_dot(i, xc) + s[i] * t;
+                *ti = t;
+            });
         }
         z.copy_from_slice(&self.levels[0].x);
     }
+}
+
+/// `f(i, x_i, t_i)` for every row i, in parallel over fixed blocks of rows.
+fn for_each_row(x: &mut [f64], t: &mut [f64], f: impl Fn(usize, &mut f64, &mut f64) + Sync) {
+    x.par_chunks_mut(BLOCK)
+        .zip(t.par_chunks_mut(BLOCK))
+        .enumerate()
+        .for_each(|(bk, (xo, to))| {
+            for (o, (xi, ti)) in xo.iter_mut().zip(to.iter_mut()).enumerate() {
+                f(bk * BLOCK + o, xi, ti);
+            }
+        });
 }
 
 /// t = b − A x, rows in parallel.

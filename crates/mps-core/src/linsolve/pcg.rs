@@ -1,6 +1,6 @@
 //! The preconditioned conjugate gradient (`docs/method.md` §5).
 
-use super::{dot, LinearSystem, SolveError};
+use super::{dot, CsrMatrix, LinearSystem, SolveError};
 use crate::neighbours::BLOCK;
 use crate::Preconditioner;
 use rayon::prelude::*;
@@ -66,20 +66,7 @@ impl LinearSystem {
                     tolerance: tol,
                 });
             }
-            q.par_chunks_mut(BLOCK)
-                .enumerate()
-                .map(|(bk, out)| {
-                    let mut s = 0.0;
-                    for (k, qi) in out.iter_mut().enumerate() {
-                        let i = bk * BLOCK + k;
-                        let v = a.row_dot(i, p);
-                        *qi = v;
-                        s += p[i] * v;
-                    }
-                    s
-                })
-                .collect_into_vec(partial);
-            let pq: f64 = partial.iter().sum();
+            let pq = product_and_dot(a, p, q, partial);
             if pq.is_nan() || pq <= 0.0 || !rz.is_finite() {
                 return Err(SolveError::Breakdown(format!(
                     "conjugate gradient: p·Ap = {pq:e} at iteration {it} (matrix not positive definite or non-finite input)"
@@ -125,4 +112,22 @@ impl LinearSystem {
         }
         Ok((it, res))
     }
+}
+
+/// q = A p, and p·q summed over fixed blocks of rows, added in order.
+fn product_and_dot(a: &CsrMatrix, p: &[f64], q: &mut [f64], partial: &mut Vec<f64>) -> f64 {
+    q.par_chunks_mut(BLOCK)
+        .enumerate()
+        .map(|(bk, out)| {
+            let mut s = 0.0;
+            for (k, qi) in out.iter_mut().enumerate() {
+                let i = bk * BLOCK + k;
+                let v = a.row_dot(i, p);
+                *qi = v;
+                s += p[i] * v;
+            }
+            s
+        })
+        .collect_into_vec(partial);
+    partial.iter().sum()
 }
