@@ -222,7 +222,10 @@ pub fn run(scene: &Scene, options: RunOptions<'_>) -> Result<RunOutput, RunError
 }
 
 /// Runs a scene that [`Scene::prepare`] checked and built.
-pub fn run_prepared(prepared: Prepared<'_>, options: RunOptions<'_>) -> Result<RunOutput, RunError> {
+pub fn run_prepared(
+    prepared: Prepared<'_>,
+    options: RunOptions<'_>,
+) -> Result<RunOutput, RunError> {
     let Prepared {
         scene,
         particles,
