@@ -1,6 +1,6 @@
 //! # mps-verify
 //!
-//! The verification harness of the MPS solver (`SPEC.md` §5–6), library half:
+//! The verification harness of the MPS solver (`docs/method.md` §7–9), library half:
 //!
 //! - [`metrics`]: error measures (RMSE, relative RMSE), linear interpolation
 //!   that refuses to extrapolate, observed order of convergence, Richardson

@@ -2,10 +2,10 @@
 //! validation suite and writes the reports.
 
 use clap::Parser;
-use mps_verify::suite::{run_all, Profile, Suite};
+use mps_verify::suite::{run_all, workspace_root, Profile, Suite};
 use std::path::PathBuf;
 
-/// Runs the validation suite (SPEC §5–6) and writes Markdown pages and PNG plots.
+/// Runs the validation suite (docs/method.md §7–9) and writes Markdown pages and PNG plots.
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
@@ -50,12 +50,4 @@ fn main() -> anyhow::Result<()> {
     println!("{}", h.render());
     println!("reports written to {}", reports.display());
     Ok(())
-}
-
-/// The workspace root (this crate lives in crates/mps-verify).
-fn workspace_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap_or_else(|_| PathBuf::from("."))
 }

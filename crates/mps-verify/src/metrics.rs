@@ -2,9 +2,10 @@
 //!
 //! - [`rmse`], [`relative_rmse`]: model against reference, point by point;
 //! - [`interpolate_linear`]: evaluates a model between runs, never
-//!   extrapolating and never across a gap wider than allowed (`SPEC.md` §5.2);
+//!   extrapolating and never across a gap wider than allowed (`docs/method.md` §9);
 //! - [`observed_order`], [`observed_order_general`], [`richardson_extrapolate`],
-//!   [`gci_fine`]: three-grid convergence studies after Roache and Celik et al.;
+//!   [`gci_fine`], [`grid_convergence`]: three-grid convergence studies after
+//!   Roache and Celik et al.;
 //! - [`polyfit`], [`polyval`]: least-squares polynomials;
 //! - [`pareto_front`]: the non-dominated settings of a speed–accuracy study.
 //!
@@ -122,6 +123,16 @@ pub enum MetricError {
         /// f_medium − f_fine.
         fine_diff: f64,
     },
+    /// The differences grow under refinement (observed order p ≤ 0), so
+    /// there is no Richardson estimate and no GCI.
+    #[error(
+        "diverging: the difference between the two finer grids is the larger (formal p = {})",
+        crate::report::sig(*.order, 3)
+    )]
+    Diverging {
+        /// The formal observed order, ≤ 0.
+        order: f64,
+    },
     /// No order in [−[`MAX_OBSERVED_ORDER`], [`MAX_OBSERVED_ORDER`]] fits.
     #[error(
         "no observed order in [-{max}, {max}] fits (f_coarse - f_medium) / (f_medium - f_fine) \
@@ -230,7 +241,7 @@ pub fn relative_rmse(model: &[f64], reference: &[f64]) -> Result<f64, MetricErro
 ///
 /// Exact at the nodes. Refuses to extrapolate (x outside [x_0, x_{N−1}]) and
 /// to interpolate across an interval wider than `max_gap` (units of x; pass
-/// `f64::INFINITY` for no limit). `SPEC.md` §5.2 uses `max_gap = 0.05` in
+/// `f64::INFINITY` for no limit). The run-up page (`docs/method.md` §9) uses `max_gap = 0.05` in
 /// H/h. A relative tolerance of 1e-9 on the gap absorbs rounding in the node
 /// positions, so runs at H/h = 0.40 and 0.45 count as 0.05 apart.
 ///
@@ -401,6 +412,42 @@ pub fn richardson_extrapolate(medium: f64, fine: f64, ratio: f64, order: f64) ->
 /// Roache (1998); Celik et al. (2008) eq. 7.
 pub fn gci_fine(medium: f64, fine: f64, ratio: f64, order: f64, safety_factor: f64) -> f64 {
     safety_factor * ((fine - medium) / fine).abs() / (ratio.powf(order) - 1.0)
+}
+
+/// A three-grid convergence study: observed order, Richardson estimate and
+/// the fine grid's GCI (docs/method.md §9).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridConvergence {
+    /// Observed order p (> 0).
+    pub order: f64,
+    /// Richardson estimate of the grid-independent value.
+    pub extrapolated: f64,
+    /// GCI of the finest grid with [`GCI_SAFETY_FACTOR_THREE_GRIDS`], a fraction.
+    pub gci: f64,
+}
+
+/// [`observed_order`], [`richardson_extrapolate`] and [`gci_fine`] of
+/// three values (coarse, medium, fine) on a constant refinement ratio.
+///
+/// # Errors
+/// As [`observed_order`], and [`MetricError::Diverging`] when p ≤ 0 (the
+/// differences grow under refinement: no extrapolation, no GCI).
+pub fn grid_convergence(values: &[f64; 3], ratio: f64) -> Result<GridConvergence, MetricError> {
+    let order = observed_order(values[0], values[1], values[2], ratio)?;
+    if order <= 0.0 {
+        return Err(MetricError::Diverging { order });
+    }
+    Ok(GridConvergence {
+        order,
+        extrapolated: richardson_extrapolate(values[1], values[2], ratio, order),
+        gci: gci_fine(
+            values[1],
+            values[2],
+            ratio,
+            order,
+            GCI_SAFETY_FACTOR_THREE_GRIDS,
+        ),
+    })
 }
 
 /// Least-squares polynomial of the given degree through (`xs`, `ys`),
@@ -652,6 +699,30 @@ mod tests {
     }
 
     #[test]
+    fn grid_convergence_of_second_order_data_gives_p_2_and_the_limit() {
+        // f(h) = 1 + h², h = 4, 2, 1.
+        let g = grid_convergence(&[17.0, 5.0, 2.0], 2.0).unwrap();
+        assert!(close(g.order, 2.0, 1e-12));
+        assert!(close(g.extrapolated, 1.0, 1e-12));
+        assert!(close(g.gci, 1.25 * 1.5 / 3.0, 1e-12), "{g:?}");
+    }
+
+    #[test]
+    fn growing_differences_are_diverging_and_sign_changes_oscillatory() {
+        // The quick profile's run-up values at 0.05, 0.035, 0.025 m.
+        let e = grid_convergence(&[0.8903, 0.8942, 0.9732], 0.05 / 0.035).unwrap_err();
+        assert!(
+            matches!(e, MetricError::Diverging { order } if order < 0.0),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with("diverging"), "{e}");
+        assert!(matches!(
+            grid_convergence(&[1.0, 0.9, 0.95], 2.0),
+            Err(MetricError::Oscillatory { .. })
+        ));
+    }
+
+    #[test]
     fn polyfit_recovers_a_cubic_and_a_known_line() {
         let c_true = [1.0, -2.0, 0.5, 3.0];
         let xs: Vec<f64> = (0..7).map(|i| -1.0 + 0.4 * i as f64).collect();
@@ -702,7 +773,7 @@ mod tests {
         assert!(pareto_front(&[]).is_empty());
     }
 
-    /// SPEC §5.2: the best least-squares cubic through the 16 laboratory
+    /// docs/method.md §7.3: the best least-squares cubic through the 16 laboratory
     /// points with 0.29 <= H/h <= 0.61 has an RMSE of about 0.041 h.
     #[test]
     fn cubic_through_laboratory_runup_has_rmse_about_0_041() {

@@ -1,5 +1,5 @@
 //! Reference data: laboratory maximum run-up of a solitary wave on a
-//! vertical wall (`SPEC.md` §5.2).
+//! vertical wall (`docs/method.md` §7.3).
 //!
 //! The data live in `data/runup_vertical_wall_experiments.csv`, a CSV with
 //! `#` header lines that state the source (Chan & Street 1970, J. Comput.
@@ -157,6 +157,23 @@ impl RunupData {
         Ok(Self { source, points })
     }
 
+    /// R/h of the single measurement at H/h = `h_over_h` (within 1e-9).
+    ///
+    /// # Errors
+    /// No measurement at that H/h, or repeat experiments there (which one
+    /// would be arbitrary).
+    pub fn single_at(&self, h_over_h: f64) -> anyhow::Result<f64> {
+        let at = self.in_range(h_over_h - 1e-9, h_over_h + 1e-9);
+        match at.as_slice() {
+            [p] => Ok(p.r_over_h),
+            [] => anyhow::bail!("no laboratory run-up at H/h = {h_over_h}"),
+            _ => anyhow::bail!(
+                "{} laboratory run-ups at H/h = {h_over_h}: no single value",
+                at.len()
+            ),
+        }
+    }
+
     /// The points with lo <= H/h <= hi (inclusive), in file order.
     pub fn in_range(&self, lo: f64, hi: f64) -> Vec<RunupPoint> {
         self.points
@@ -198,13 +215,25 @@ mod tests {
             .source
             .iter()
             .all(|l| !l.starts_with('#') && !l.starts_with(' ')));
-        // The two repeat experiments at H/h = 0.55 quoted in SPEC §5.2.
+        // The two repeat experiments at H/h = 0.55 (docs/method.md §7.3).
         let at_055: Vec<f64> = data
             .in_range(0.55, 0.55)
             .iter()
             .map(|p| p.r_over_h)
             .collect();
         assert_eq!(at_055, vec![1.36, 1.51]);
+    }
+
+    #[test]
+    fn single_at_finds_one_measurement_and_refuses_repeats() {
+        let data = RunupData::parse(
+            "H_over_h,R_over_h\n0.30,0.6\n0.41,1.02\n0.55,1.36\n0.55,1.51\n",
+            "t.csv",
+        )
+        .unwrap();
+        assert_eq!(data.single_at(0.41).unwrap(), 1.02);
+        assert!(data.single_at(0.55).is_err());
+        assert!(data.single_at(0.42).is_err());
     }
 
     #[test]

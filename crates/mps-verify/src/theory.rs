@@ -1,6 +1,6 @@
-//! Analytical references: the solitary wave of SPEC §4 and its celerity.
+//! Analytical references: the solitary wave of `docs/method.md` §6 and its celerity.
 
-/// Long-wave celerity of a solitary wave, c = sqrt(g (h + H)), m/s (SPEC §4).
+/// Long-wave celerity of a solitary wave, c = sqrt(g (h + H)), m/s (docs/method.md §6).
 pub fn celerity(g: f64, depth: f64, height: f64) -> f64 {
     (g * (depth + height)).sqrt()
 }
@@ -13,7 +13,7 @@ pub fn celerity_third_order(g: f64, depth: f64, height: f64) -> f64 {
 }
 
 /// Free-surface elevation of a solitary wave with its crest at `crest_x`:
-/// η(x) = H / cosh²((x − x0) / sqrt(4 h³ / (3 H))), m (SPEC §4).
+/// η(x) = H / cosh²((x − x0) / sqrt(4 h³ / (3 H))), m (docs/method.md §6).
 pub fn solitary_eta(x: f64, crest_x: f64, depth: f64, height: f64) -> f64 {
     let k = (4.0 * depth.powi(3) / (3.0 * height)).sqrt();
     height / ((x - crest_x) / k).cosh().powi(2)
@@ -35,7 +35,7 @@ mod tests {
 
     #[test]
     fn celerities_agree_within_one_percent_up_to_0_6() {
-        // SPEC §4: sqrt(g (h + H)) is within 1 % of third order for ε <= 0.6.
+        // docs/method.md §6: sqrt(g (h + H)) is within 1 % of third order for ε <= 0.6.
         for k in 1..=12 {
             let h = 0.5;
             let eps = 0.05 * k as f64;

@@ -52,8 +52,8 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
             .unwrap_or_else(|| panic!("headline `{k}` missing or not a number:\n{}", h.render()))
     };
 
-    // Physics at the quick profile, with the bounds measured and stated in
-    // the closing note of the validation issue (figures in brackets).
+    // Physics at the quick profile, with bounds measured when the suite was
+    // written (the measured figures in brackets).
     // Crest position at t = 1 s, inviscid, l0 = 0.05 m: within 3 % of the
     // distance travelled [+0.6 %].
     assert!(get("solitary.channel_inviscid.crest_position_error_t1").abs() < 0.03);

@@ -1,93 +1,221 @@
-//! Convergence: run-up at H/h = 0.41 and the crest at t = 1 s at three
-//! spacings; observed order, Richardson estimate and GCI (Roache).
+//! Convergence (`docs/method.md` §9): run-up at H/h = [`runup::STUDY_RATIO`]
+//! and the crest at t = 1 s at three spacings; observed order, Richardson
+//! estimate and GCI (Roache).
+//!
+//! [`compute`] runs the study and returns a [`ConvergenceResult`];
+//! [`render`] writes `convergence.md` and its plots from it.
 
-use super::{runup, scenes, solitary, Headlines, PageSummary, Suite};
-use crate::metrics::{
-    gci_fine, observed_order, richardson_extrapolate, GCI_SAFETY_FACTOR_THREE_GRIDS,
-};
+use super::runup::{self, RunupResult, STUDY_RATIO};
+use super::{scenes, solitary, Headlines, PageSummary, Suite};
+use crate::metrics::{grid_convergence, GridConvergence, MetricError};
 use crate::plot::{self, Axes, Series};
+use crate::reference::RunupData;
 use crate::report::{pct, sig, Table};
 use mps_cases::Scene;
 
-/// H/h of the run-up study: a laboratory point (R/h = 1.02).
-pub const RUNUP_RATIO: f64 = 0.41;
-
-/// Order, Richardson value and GCI of three values on a constant ratio.
-pub fn study(values: &[f64; 3], ratio: f64) -> Result<(f64, f64, f64), String> {
-    let p = observed_order(values[0], values[1], values[2], ratio).map_err(|e| e.to_string())?;
-    if p <= 0.0 {
-        // The differences grow under refinement: no extrapolation or GCI.
-        return Err(format!(
-            "diverging: the difference between the two finer grids is the larger (formal p = {})",
-            sig(p, 3)
-        ));
-    }
-    let extrap = richardson_extrapolate(values[1], values[2], ratio, p);
-    let gci = gci_fine(
-        values[1],
-        values[2],
-        ratio,
-        p,
-        GCI_SAFETY_FACTOR_THREE_GRIDS,
-    );
-    Ok((p, extrap, gci))
+/// One observable at the three spacings and what its study gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantity {
+    /// Name (also the headline key).
+    pub name: String,
+    /// Value at each spacing, coarse to fine; `None` where the run stopped.
+    pub values: Vec<Option<f64>>,
+    /// The study of the three values.
+    pub estimate: Estimate,
 }
 
-/// Runs the study, writes `convergence.md`.
-pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
+/// What a three-grid study of one quantity gives.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Estimate {
+    /// Order, Richardson estimate and GCI.
+    Converged(GridConvergence),
+    /// The smaller grid difference is below the round-off spread of a run.
+    BelowRoundOff {
+        /// The smaller of the two grid differences.
+        difference: f64,
+        /// The round-off spread.
+        spread: f64,
+    },
+    /// The study refused (oscillatory, diverging, zero difference).
+    Failed(MetricError),
+    /// A run stopped, so there are not three values.
+    Missing,
+}
+
+/// Cost of the two runs at one spacing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cost {
+    /// Spacing, m.
+    pub spacing: f64,
+    /// Wall time of the run-up run, s.
+    pub runup_wall_s: f64,
+    /// Wall time of the channel run, s.
+    pub channel_wall_s: f64,
+    /// Particle-steps of the run-up run, if it completed.
+    pub runup_particle_steps: Option<f64>,
+    /// Particle-steps of the channel run, if it completed.
+    pub channel_particle_steps: Option<f64>,
+}
+
+/// The figures of the convergence page.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvergenceResult {
+    /// Spacings, coarse to fine, m.
+    pub spacings: Vec<f64>,
+    /// Their constant ratio.
+    pub ratio: f64,
+    /// Run-up R/h, crest x and crest height.
+    pub quantities: Vec<Quantity>,
+    /// Cost per spacing.
+    pub costs: Vec<Cost>,
+    /// Laboratory R/h at [`STUDY_RATIO`].
+    pub lab_runup: f64,
+    /// Theoretical crest position at t = 1 s, m.
+    pub theory_x: f64,
+    /// Wave height H of the channel, m.
+    pub height: f64,
+    /// Round-off spread of R/h at [`STUDY_RATIO`] from the run-up page, h.
+    pub spread: Option<f64>,
+    /// Spacing of the run-up page's ensemble, m.
+    pub runup_spacing: f64,
+}
+
+/// The study of three values (coarse to fine) on a constant `ratio`;
+/// differences below `noise` are not resolved.
+pub fn estimate(values: &[Option<f64>], ratio: f64, noise: Option<f64>) -> Estimate {
+    let (Some(a), Some(b), Some(c)) = (values[0], values[1], values[2]) else {
+        return Estimate::Missing;
+    };
+    let difference = (a - b).abs().min((b - c).abs());
+    if noise.is_some_and(|n| difference < n) {
+        return Estimate::BelowRoundOff {
+            difference,
+            spread: noise.unwrap_or(0.0),
+        };
+    }
+    match grid_convergence(&[a, b, c], ratio) {
+        Ok(g) => Estimate::Converged(g),
+        Err(e) => Estimate::Failed(e),
+    }
+}
+
+/// Runs the study; `runup` is the run-up page's result (its round-off spread).
+pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<ConvergenceResult> {
     let sp = suite.profile.convergence_spacings.clone();
     anyhow::ensure!(sp.len() == 3, "the convergence study needs three spacings");
     let ratio = sp[0] / sp[1];
-    let mut quantities: Vec<(&str, Vec<Option<f64>>)> = vec![
-        ("run-up R/h at H/h = 0.41", vec![]),
-        ("crest x at t = 1 s (m)", vec![]),
-        ("crest height at t = 1 s (m)", vec![]),
-    ];
-    let spread = runup::round_off_spread(suite, RUNUP_RATIO);
+    let spread = runup.round_off_spread(STUDY_RATIO);
+    let mut values: [Vec<Option<f64>>; 3] = Default::default();
     let mut costs = Vec::new();
     for &s in &sp {
         let tag = format!("{:05}", (s * 1e4).round() as i64);
         let o = suite.run(
             &format!("conv_runup_{tag}"),
             scenes::RUNUP,
-            &runup::overrides(RUNUP_RATIO, s),
+            &runup::overrides(STUDY_RATIO, s)?,
         )?;
-        quantities[0].1.push(runup::max_runup(&o).ok());
+        values[0].push(runup::max_runup(&o).ok());
         let ov = vec![format!("numerics.particle_spacing={s}")];
         let c = suite.run(&format!("conv_channel_{tag}"), scenes::CHANNEL, &ov)?;
         let crest = solitary::crest_track(&c)
             .ok()
             .and_then(|t| t.into_iter().find(|(t, ..)| (*t - 1.0).abs() < 1e-9));
-        quantities[1].1.push(crest.map(|c| c.1));
-        quantities[2].1.push(crest.map(|c| c.2));
-        costs.push((
-            s,
-            o.wall_s,
-            c.wall_s,
-            o.particle_steps(),
-            c.particle_steps(),
-        ));
+        values[1].push(crest.map(|c| c.1));
+        values[2].push(crest.map(|c| c.2));
+        costs.push(Cost {
+            spacing: s,
+            runup_wall_s: o.wall_s,
+            channel_wall_s: c.wall_s,
+            runup_particle_steps: o.particle_steps(),
+            channel_particle_steps: c.particle_steps(),
+        });
     }
+    let names = [
+        format!("run-up R/h at H/h = {STUDY_RATIO}"),
+        "crest x at t = 1 s (m)".to_string(),
+        "crest height at t = 1 s (m)".to_string(),
+    ];
+    let quantities = names
+        .into_iter()
+        .zip(values)
+        .enumerate()
+        .map(|(k, (name, values))| {
+            // Grid differences below the run-up's round-off spread are noise.
+            let noise = if k == 0 { spread } else { None };
+            Quantity {
+                estimate: estimate(&values, ratio, noise),
+                name,
+                values,
+            }
+        })
+        .collect();
     let scene = Scene::from_toml_str_with(scenes::CHANNEL, &[], None)?;
     let (depth, height, x0, g) = solitary::wave_of(&scene)?;
-    let theory_x = x0 + crate::theory::celerity(g, depth, height);
+    Ok(ConvergenceResult {
+        spacings: sp,
+        ratio,
+        quantities,
+        costs,
+        lab_runup: RunupData::embedded().single_at(STUDY_RATIO)?,
+        theory_x: x0 + crate::theory::celerity(g, depth, height),
+        height,
+        spread,
+        runup_spacing: suite.profile.runup_spacing,
+    })
+}
+
+/// (observed order, Richardson estimate, GCI) cells of an estimate.
+fn estimate_cells(e: &Estimate) -> (String, String, String) {
+    let dash = || ("—".to_string(), "—".to_string());
+    let (p, (ex, gci)) = match e {
+        Estimate::BelowRoundOff { difference, spread } => (
+            format!(
+                "not resolved (a grid difference of {} h is below the round-off spread {} h)",
+                sig(*difference, 2),
+                sig(*spread, 2)
+            ),
+            dash(),
+        ),
+        Estimate::Converged(g) => (
+            sig(g.order, 3),
+            (
+                sig(g.extrapolated, 4),
+                pct(g.gci, 2).trim_start_matches('+').to_string(),
+            ),
+        ),
+        Estimate::Failed(MetricError::Oscillatory { .. }) => ("none (oscillatory)".into(), dash()),
+        Estimate::Failed(e) => (format!("none ({e})"), dash()),
+        Estimate::Missing => ("—".into(), dash()),
+    };
+    (p, ex, gci)
+}
+
+/// Writes `convergence.md` and its plots; adds the headlines.
+pub fn render(
+    r: &ConvergenceResult,
+    suite: &Suite,
+    h: &mut Headlines,
+) -> anyhow::Result<PageSummary> {
+    let sp = &r.spacings;
     let mut page = String::from("# Convergence\n\n");
     page.push_str(&format!(
-        "**Compared:** the same observables at spacings {} m (ratio {}): the maximum run-up at H/h = {RUNUP_RATIO} \
-         (laboratory R/h = 1.02) and the crest of the channel wave at t = 1 s (theory: x = {} m, height {height} m). \
+        "**Compared:** the same observables at spacings {} m (ratio {}): the maximum run-up at H/h = {STUDY_RATIO} \
+         (laboratory R/h = {}) and the crest of the channel wave at t = 1 s (theory: x = {} m, height {} m). \
          Observed order p = ln((f1 − f2)/(f2 − f3)) / ln r; Richardson estimate f3 + (f3 − f2)/(r^p − 1); \
-         GCI of the finest grid with Fs = 1.25 (Roache 1998; Celik et al. 2008). Settings as in the run-up and channel pages. \
+         GCI of the finest grid with Fs = 1.25 (Roache 1998; Celik et al. 2008; docs/method.md §9). Settings as in the run-up and channel pages. \
          A single run is uncertain by its round-off spread (run-up page: R/h from three PPE solver variants); {}\n\n",
         sp.iter().map(|s| sig(*s, 3)).collect::<Vec<_>>().join(", "),
-        sig(ratio, 3),
-        sig(theory_x, 4),
-        match spread {
+        sig(r.ratio, 3),
+        r.lab_runup,
+        sig(r.theory_x, 4),
+        r.height,
+        match r.spread {
             Some(n) => format!(
-                "at H/h = {RUNUP_RATIO} and l0 = {} m it is {} h, and an order from grid differences below it is not reported.",
-                sig(suite.profile.runup_spacing, 3),
+                "at H/h = {STUDY_RATIO} and l0 = {} m it is {} h, and an order from grid differences below it is not reported.",
+                sig(r.runup_spacing, 3),
                 sig(n, 2)
             ),
-            None => format!("this profile does not measure it at H/h = {RUNUP_RATIO}."),
+            None => format!("this profile does not measure it at H/h = {STUDY_RATIO}."),
         }
     ));
     let mut t = Table::new(&[
@@ -100,56 +228,23 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "GCI (fine)",
     ]);
     let mut lines = Vec::new();
-    for (name, vals) in &quantities {
-        let cells: Vec<String> = vals
+    for q in &r.quantities {
+        let cells: Vec<String> = q
+            .values
             .iter()
             .map(|v| v.map_or("stopped".into(), |v| sig(v, 4)))
             .collect();
-        // Grid differences below the run-up's round-off spread are noise.
-        let noise = if name.starts_with("run-up") {
-            spread
-        } else {
-            None
-        };
-        let (p, ex, gci) = match (vals[0], vals[1], vals[2]) {
-            (Some(a), Some(b), Some(c))
-                if noise.is_some_and(|n| (a - b).abs().min((b - c).abs()) < n) =>
-            {
-                (
-                    format!(
-                        "not resolved (a grid difference of {} h is below the round-off spread {} h)",
-                        sig((a - b).abs().min((b - c).abs()), 2),
-                        sig(noise.unwrap_or(0.0), 2)
-                    ),
-                    "—".into(),
-                    "—".into(),
-                )
-            }
-            (Some(a), Some(b), Some(c)) => match study(&[a, b, c], ratio) {
-                Ok((p, ex, gci)) => (
-                    sig(p, 3),
-                    sig(ex, 4),
-                    pct(gci, 2).trim_start_matches('+').to_string(),
-                ),
-                Err(e) if e.contains("differ in sign") => {
-                    ("none (oscillatory)".into(), "—".into(), "—".into())
-                }
-                Err(e) => (format!("none ({e})"), "—".into(), "—".into()),
-            },
-            _ => ("—".into(), "—".into(), "—".into()),
-        };
+        let (p, ex, gci) = estimate_cells(&q.estimate);
+        let name = &q.name;
         lines.push(format!(
             "{name}: observed order {p}, Richardson estimate {ex}, GCI {gci}."
         ));
         h.text(&format!("convergence.{name}.order"), p.clone());
-        for (k, v) in vals.iter().enumerate() {
-            h.text(
-                &format!("convergence.{name}.value{k}"),
-                v.map_or("stopped".into(), |v| sig(v, 4)),
-            );
+        for (k, cell) in cells.iter().enumerate() {
+            h.text(&format!("convergence.{name}.value{k}"), cell.clone());
         }
         t.row(&[
-            name.to_string(),
+            name.clone(),
             cells[0].clone(),
             cells[1].clone(),
             cells[2].clone(),
@@ -159,6 +254,20 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         ]);
     }
     page.push_str(&t.render());
+    page.push_str("\n## Cost\n\n");
+    page.push_str(&cost_table(&r.costs));
+    plot_studies(r, suite)?;
+    page.push_str("\n![run-up convergence](convergence_runup.png)\n\n![crest convergence](convergence_crest.png)\n");
+    crate::report::write_page(&suite.page("convergence.md"), &page)?;
+    Ok(PageSummary {
+        file: "convergence.md",
+        title: "Convergence",
+        lines,
+    })
+}
+
+/// The cost table (Markdown).
+fn cost_table(costs: &[Cost]) -> String {
     let mut c = Table::new(&[
         "spacing (m)",
         "run-up wall time (s)",
@@ -166,31 +275,38 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "channel wall time (s)",
         "channel particle-steps",
     ]);
-    for (s, wr, wc, pr, pc) in &costs {
+    for k in costs {
         c.row(&[
-            sig(*s, 3),
-            sig(*wr, 3),
-            pr.map_or("—".into(), |v| sig(v, 3)),
-            sig(*wc, 3),
-            pc.map_or("—".into(), |v| sig(v, 3)),
+            sig(k.spacing, 3),
+            sig(k.runup_wall_s, 3),
+            k.runup_particle_steps.map_or("—".into(), |v| sig(v, 3)),
+            sig(k.channel_wall_s, 3),
+            k.channel_particle_steps.map_or("—".into(), |v| sig(v, 3)),
         ]);
     }
-    page.push_str("\n## Cost\n\n");
-    page.push_str(&c.render());
+    c.render()
+}
+
+/// `convergence_runup.png` and `convergence_crest.png`.
+fn plot_studies(r: &ConvergenceResult, suite: &Suite) -> anyhow::Result<()> {
+    let sp = &r.spacings;
     let pts = |k: usize| -> Vec<(f64, f64)> {
         sp.iter()
-            .zip(&quantities[k].1)
+            .zip(&r.quantities[k].values)
             .filter_map(|(s, v)| v.map(|v| (*s, v)))
             .collect()
     };
     plot::line_chart(
         &suite.page("convergence_runup.png"),
-        "Run-up at H/h = 0.41 against spacing",
+        &format!("Run-up at H/h = {STUDY_RATIO} against spacing"),
         "l0 (m)",
         "R/h",
         &[
             Series::line_and_points("MPS", pts(0)),
-            Series::line("laboratory 1.02", vec![(sp[2], 1.02), (sp[0], 1.02)]),
+            Series::line(
+                format!("laboratory {}", r.lab_runup),
+                vec![(sp[2], r.lab_runup), (sp[0], r.lab_runup)],
+            ),
         ],
         Axes::linear(),
     )?;
@@ -201,35 +317,65 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "x (m)",
         &[
             Series::line_and_points("MPS", pts(1)),
-            Series::line("theory", vec![(sp[2], theory_x), (sp[0], theory_x)]),
+            Series::line("theory", vec![(sp[2], r.theory_x), (sp[0], r.theory_x)]),
         ],
         Axes::linear(),
     )?;
-    page.push_str("\n![run-up convergence](convergence_runup.png)\n\n![crest convergence](convergence_crest.png)\n");
-    crate::report::write_page(&suite.page("convergence.md"), &page)?;
-    Ok(PageSummary {
-        file: "convergence.md",
-        title: "Convergence",
-        lines,
-    })
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
-    use super::study;
+    use super::*;
 
     #[test]
-    fn second_order_data_gives_p_2_and_the_limit() {
+    fn second_order_data_converges() {
         // f(h) = 1 + h², h = 4, 2, 1.
-        let (p, ex, _) = study(&[17.0, 5.0, 2.0], 2.0).unwrap();
-        assert!((p - 2.0).abs() < 1e-12);
-        assert!((ex - 1.0).abs() < 1e-12);
+        let e = estimate(&[Some(17.0), Some(5.0), Some(2.0)], 2.0, None);
+        let Estimate::Converged(g) = e else {
+            panic!("{e:?}")
+        };
+        assert!((g.order - 2.0).abs() < 1e-12);
+        assert!((g.extrapolated - 1.0).abs() < 1e-12);
     }
 
     #[test]
     fn growing_differences_are_reported_as_diverging() {
         // The quick profile's run-up values at 0.05, 0.035, 0.025 m.
-        let e = study(&[0.8903, 0.8942, 0.9732], 0.05 / 0.035).unwrap_err();
-        assert!(e.starts_with("diverging"), "{e}");
+        let e = estimate(
+            &[Some(0.8903), Some(0.8942), Some(0.9732)],
+            0.05 / 0.035,
+            None,
+        );
+        assert!(
+            matches!(e, Estimate::Failed(MetricError::Diverging { .. })),
+            "{e:?}"
+        );
+        assert!(estimate_cells(&e).0.starts_with("none (diverging"));
+    }
+
+    #[test]
+    fn differences_below_the_round_off_spread_are_not_resolved() {
+        let e = estimate(&[Some(1.0), Some(1.25), Some(1.375)], 2.0, Some(0.5));
+        assert_eq!(
+            e,
+            Estimate::BelowRoundOff {
+                difference: 0.125,
+                spread: 0.5
+            }
+        );
+        // With a smaller spread the same values converge at first order.
+        let e = estimate(&[Some(1.0), Some(1.25), Some(1.375)], 2.0, Some(0.1));
+        assert!(matches!(e, Estimate::Converged(g) if (g.order - 1.0).abs() < 1e-12));
+    }
+
+    #[test]
+    fn a_stopped_run_or_an_oscillation_gives_no_order() {
+        assert_eq!(
+            estimate(&[Some(1.0), None, Some(1.0)], 2.0, None),
+            Estimate::Missing
+        );
+        let e = estimate(&[Some(1.0), Some(0.9), Some(0.95)], 2.0, None);
+        assert_eq!(estimate_cells(&e).0, "none (oscillatory)");
     }
 }

@@ -1,6 +1,11 @@
-//! SPEC §5.1: the solitary wave in a 7.5 m channel, inviscid and with
-//! ν_t = 0.002 m²/s, both initial velocities of SPEC §4: crest position and
-//! height against theory, free-surface profiles, the pressure field at 0.81 s.
+//! The solitary wave in a 7.5 m channel (`docs/method.md` §7.2), inviscid
+//! and with ν_t = 0.002 m²/s, both initial velocities of §6: crest position
+//! and height against theory, free-surface profiles, the pressure field at
+//! 0.81 s.
+//!
+//! [`compute`] reads the runs back and re-runs two of them to the pressure
+//! snapshot ([`pressure_snapshot`]), returning a [`SolitaryResult`];
+//! [`render`] writes `solitary.md` and its plots from it.
 
 use super::{scenes, Headlines, Outcome, PageSummary, Suite};
 use crate::plot::{self, Axes, Series};
@@ -12,7 +17,7 @@ use mps_cases::scene::InitialCondition;
 use mps_cases::Scene;
 use mps_core::{Kind, Simulation};
 
-/// The times of SPEC §5.1, s.
+/// The times of the profiles and the crest table (docs/method.md §7.2), s.
 pub const TIMES: [f64; 4] = [0.24, 0.51, 0.75, 1.0];
 
 /// Geometry of a solitary-wave scene: (h, H, x0, g).
@@ -68,18 +73,18 @@ pub fn fitted_celerity(o: &Outcome) -> anyhow::Result<f64> {
     Ok(line[1])
 }
 
+/// One run of the channel case: its name and settings.
 struct Variant {
     label: &'static str,
     title: &'static str,
     overrides: Vec<String>,
 }
 
-/// Runs the case, writes `solitary.md`.
-pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
-    let spacing = suite.profile.channel_spacing;
+/// The four runs: inviscid or eddy viscosity, paper's or mass-consistent velocity.
+fn variants() -> [Variant; 4] {
     let eddy = "numerics.viscosity={kind=\"constant_eddy\",nu_t=0.002}".to_string();
     let mass = "fluid.initial.velocity=\"mass_consistent\"".to_string();
-    let variants = [
+    [
         Variant {
             label: "channel_inviscid",
             title: "inviscid, paper's velocity",
@@ -100,40 +105,302 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             title: "ν_t = 0.002 m²/s, mass-consistent velocity",
             overrides: vec![eddy, mass],
         },
-    ];
-    let mut page = String::from("# Solitary wave in a channel (SPEC §5.1)\n\n");
+    ]
+}
+
+/// The solitary wave of a scene: h, H, x0 and its celerity c.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wave {
+    /// Still-water depth h, m.
+    pub depth: f64,
+    /// Wave height H, m.
+    pub height: f64,
+    /// Crest position at t = 0, m.
+    pub x0: f64,
+    /// Celerity sqrt(g (h + H)), m/s.
+    pub celerity: f64,
+}
+
+impl Wave {
+    /// The wave of a solitary-wave scene.
+    pub fn of(scene: &Scene) -> anyhow::Result<Self> {
+        let (depth, height, x0, g) = wave_of(scene)?;
+        Ok(Self {
+            depth,
+            height,
+            x0,
+            celerity: theory::celerity(g, depth, height),
+        })
+    }
+}
+
+/// What one channel run gave.
+#[derive(Debug, Clone)]
+pub struct ChannelRun {
+    /// Run label.
+    pub label: &'static str,
+    /// What the run is.
+    pub title: &'static str,
+    /// Its wave.
+    pub wave: Wave,
+    /// Crest (t, x, height) at the probe's times, or why there is none.
+    pub track: Result<Vec<(f64, f64, f64)>, String>,
+    /// Crest position error / (c t) and height error / H at t = 1 s, and
+    /// the fitted celerity (m/s), for a run with a crest track.
+    pub figures: Option<CrestFigures>,
+    /// Free-surface profiles at [`TIMES`], for the first two runs if they
+    /// completed.
+    pub profiles: Vec<Profile>,
+}
+
+/// A free-surface profile: (t, points (x, η)).
+pub type Profile = (f64, Vec<(f64, f64)>);
+
+/// Crest figures of a run with a crest track.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrestFigures {
+    /// Crest position error at t = 1 s relative to c t.
+    pub position_error: f64,
+    /// Crest height error at t = 1 s relative to H.
+    pub height_error: f64,
+    /// Celerity fitted to the crest track over [`FIT_WINDOW`], m/s.
+    pub fitted_celerity: f64,
+}
+
+/// The pressure field of a run at one instant.
+#[derive(Debug, Clone)]
+pub struct PressureSnapshot {
+    /// Time reached, s.
+    pub time: f64,
+    /// x, y and p of every fluid and wall particle.
+    pub xs: Vec<f64>,
+    /// See `xs`.
+    pub ys: Vec<f64>,
+    /// See `xs`.
+    pub ps: Vec<f64>,
+    /// RMS deviation of fluid pressures from their neighbours' mean, Pa.
+    pub roughness: f64,
+}
+
+/// The figures of the solitary page.
+#[derive(Debug, Clone)]
+pub struct SolitaryResult {
+    /// Particle spacing, m.
+    pub spacing: f64,
+    /// The wave of the base scene.
+    pub wave: Wave,
+    /// The four runs.
+    pub runs: Vec<ChannelRun>,
+    /// Pressure snapshots at [`PRESSURE_TIME`] of the first two runs.
+    pub pressure: Vec<Result<PressureSnapshot, String>>,
+    /// The run folders, relative to the workspace root when inside it.
+    pub runs_dir: String,
+}
+
+/// Time of the pressure snapshots, s.
+pub const PRESSURE_TIME: f64 = 0.81;
+
+/// Reads back the four runs and re-runs the first two to [`PRESSURE_TIME`].
+pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
+    let spacing = suite.profile.channel_spacing;
     let base_scene = Scene::from_toml_str_with(
         scenes::CHANNEL,
         &[format!("numerics.particle_spacing={spacing}")],
         None,
     )?;
-    let (depth, height, x0, g) = wave_of(&base_scene)?;
-    let c = theory::celerity(g, depth, height);
-    page.push_str(&format!(
-        "**Compared:** crest position and height of the simulated wave at t = 0.24, 0.51, 0.75, 1.0 s against the \
-         non-dissipative theory of SPEC §4: the crest moves at c = sqrt(g (h + H)) = {} m/s and keeps its height H. \
-         The crest is the vertex of a least-squares parabola through the tops of the lattice columns near the highest \
-         point (sub-spacing, `mps_cases::probe::crest_fit`).\n\n\
-         **Settings:** channel 7.5 m, h = {depth} m, H = {height} m (H/h = {}), crest at x0 = {x0} m, spacing l0 = {} m \
-         (h/l0 = {}), quartic spline, r_e = 3.1 l0, Courant number 0.1, SPEC §3's number-density PPE source, collision 0.5 l0. \
-         Position errors are given relative to the distance travelled c t, so they measure the celerity.\n\n",
-        sig(c, 4),
-        sig(height / depth, 2),
-        sig(spacing, 3),
-        sig(depth / spacing, 3),
-    ));
-
-    let mut summary_lines = Vec::new();
-    let mut outcomes = Vec::new();
-    for v in &variants {
+    let wave = Wave::of(&base_scene)?;
+    let mut runs = Vec::new();
+    let mut pressure = Vec::new();
+    for (k, v) in variants().into_iter().enumerate() {
         let mut ov = vec![format!("numerics.particle_spacing={spacing}")];
         ov.extend(v.overrides.iter().cloned());
         let scene = Scene::from_toml_str_with(scenes::CHANNEL, &ov, None)?;
+        let wave = Wave::of(&scene)?;
         let o = suite.run(v.label, scenes::CHANNEL, &ov)?;
-        outcomes.push((v, scene, o));
+        let track = crest_track(&o).map_err(|e| e.to_string());
+        let figures = match track {
+            Ok(_) => {
+                let (position_error, height_error) = crest_errors(&o, &scene)?;
+                Some(CrestFigures {
+                    position_error,
+                    height_error,
+                    fitted_celerity: fitted_celerity(&o)?,
+                })
+            }
+            Err(_) => None,
+        };
+        let profiles = if k < 2 && o.summary.is_some() {
+            profiles(&o)?
+        } else {
+            vec![]
+        };
+        if k < 2 {
+            pressure.push(scene);
+        }
+        runs.push(ChannelRun {
+            label: v.label,
+            title: v.title,
+            wave,
+            track,
+            figures,
+            profiles,
+        });
     }
+    let pressure = pressure
+        .iter()
+        .map(|scene| pressure_snapshot(scene, PRESSURE_TIME).map_err(|e| e.to_string()))
+        .collect();
+    Ok(SolitaryResult {
+        spacing,
+        wave,
+        runs,
+        pressure,
+        runs_dir: super::workspace_relative(&suite.work),
+    })
+}
 
-    let mut celerities: Vec<(&str, f64, f64)> = Vec::new();
+/// The run's free-surface profiles at [`TIMES`]: (t, (x, η) points).
+fn profiles(o: &Outcome) -> anyhow::Result<Vec<Profile>> {
+    TIMES
+        .iter()
+        .map(|&t| {
+            let path = o.dir.join(format!("profile_t{t:.4}.csv"));
+            let cols = super::read_columns(&path, &["x_m", "eta_m"])?;
+            Ok((
+                t,
+                cols[0]
+                    .iter()
+                    .copied()
+                    .zip(cols[1].iter().copied())
+                    .collect(),
+            ))
+        })
+        .collect()
+}
+
+/// The theoretical profile η(x) over the 7.5 m channel with the crest at
+/// x0 + c t.
+fn theory_profile(w: &Wave, t: f64) -> Vec<(f64, f64)> {
+    (0..=300)
+        .map(|k| {
+            let x = 7.5 * k as f64 / 300.0;
+            (
+                x,
+                theory::solitary_eta(x, w.x0 + w.celerity * t, w.depth, w.height),
+            )
+        })
+        .collect()
+}
+
+/// Writes `solitary.md` and its plots; adds the headlines.
+pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
+    let w = &r.wave;
+    let mut page = String::from("# Solitary wave in a channel (docs/method.md §7.2)\n\n");
+    page.push_str(&format!(
+        "**Compared:** crest position and height of the simulated wave at t = 0.24, 0.51, 0.75, 1.0 s against the \
+         non-dissipative theory of docs/method.md §6: the crest moves at c = sqrt(g (h + H)) = {} m/s and keeps its height H. \
+         The crest is the vertex of a least-squares parabola through the tops of the lattice columns near the highest \
+         point (sub-spacing, `mps_cases::probe::crest_fit`, docs/method.md §8).\n\n\
+         **Settings:** channel 7.5 m, h = {} m, H = {} m (H/h = {}), crest at x0 = {} m, spacing l0 = {} m \
+         (h/l0 = {}), quartic spline, r_e = 3.1 l0, Courant number 0.1, the number-density PPE source (docs/method.md §3.3), collision 0.5 l0. \
+         Position errors are given relative to the distance travelled c t, so they measure the celerity.\n\n",
+        sig(w.celerity, 4),
+        w.depth,
+        w.height,
+        sig(w.height / w.depth, 2),
+        w.x0,
+        sig(r.spacing, 3),
+        sig(w.depth / r.spacing, 3),
+    ));
+    let mut summary_lines = Vec::new();
+    for run in &r.runs {
+        let Some(f) = &run.figures else { continue };
+        let c = run.wave.celerity;
+        h.num(
+            &format!("solitary.{}.celerity_error", run.label),
+            f.fitted_celerity / c - 1.0,
+            3,
+        );
+        h.num(
+            &format!("solitary.{}.crest_position_error_t1", run.label),
+            f.position_error,
+            3,
+        );
+        h.num(
+            &format!("solitary.{}.crest_height_error_t1", run.label),
+            f.height_error,
+            3,
+        );
+        summary_lines.push(format!(
+            "{}: at t = 1 s the crest position is off by {} of the distance travelled, its height by {} of H.",
+            run.title,
+            pct(f.position_error, 2),
+            pct(f.height_error, 1)
+        ));
+    }
+    page.push_str("## Crest against theory\n\n");
+    page.push_str(&crest_table(&r.runs));
+    let mut ct = Table::new(&[
+        "run",
+        "fitted celerity (m/s)",
+        "theory sqrt(g (h + H)) (m/s)",
+        "error",
+    ]);
+    for run in &r.runs {
+        if let Some(f) = &run.figures {
+            let c = run.wave.celerity;
+            ct.row(&[
+                run.title.to_string(),
+                sig(f.fitted_celerity, 4),
+                sig(c, 4),
+                pct(f.fitted_celerity / c - 1.0, 2),
+            ]);
+        }
+    }
+    page.push_str(&format!(
+        "\nThe crest position at one instant jumps by up to a spacing as the ragged surface changes which column is \
+         highest; the celerity fitted by least squares to the crest track x(t) over {FIT_WINDOW:?} s (every sampled step) is \
+         the steadier measure:\n\n{}\n",
+        ct.render()
+    ));
+    page.push_str("\n## Free-surface profiles\n\nDots: tops of the lattice columns of the simulated fluid (η above still water); lines: the theoretical solitary wave at x0 + c t with height H.\n\n");
+    for run in r.runs.iter().take(2).filter(|run| !run.profiles.is_empty()) {
+        let file = format!("solitary_profiles_{}.png", run.label);
+        plot_profiles(run, &suite.page(&file))?;
+        page.push_str(&format!("![profiles, {}]({file})\n\n", run.title));
+    }
+    page.push_str("## Pressure field at t = 0.81 s\n\nParticles coloured by pressure (fluid and wall particles). docs/method.md §7.2 expects, with eddy viscosity, pressure rising smoothly in layers from the surface to the bottom with a high-pressure zone under the crest, and a noisy field without it.\n\n");
+    for (run, snap) in r.runs.iter().zip(&r.pressure) {
+        let file = format!("solitary_pressure_{}.png", run.label);
+        let drawn = snap
+            .as_ref()
+            .map_err(|e| anyhow::anyhow!("{e}"))
+            .and_then(|s| plot_pressure(s, &suite.page(&file), run.title).map(|()| s.roughness));
+        match drawn {
+            Ok(noise) => page.push_str(&format!(
+                "![pressure, {}]({file})\n\nRoughness of the pressure field ({}): RMS difference between each fluid particle's pressure and the mean of its neighbours, {} Pa ({} of ρ g h).\n\n",
+                run.title, run.title, sig(noise, 3), pct(noise / (1000.0 * 9.81 * w.depth), 1)
+            )),
+            Err(e) => page.push_str(&format!("Pressure field of {} not drawn: {e}\n\n", run.title)),
+        }
+    }
+    page.push_str("## The initial velocity (docs/method.md §6)\n\nThe paper's u = (η/h) sqrt(g h) is larger than the mass-consistent u = c η/(h + η) by sqrt(1 + H/h) at the crest (");
+    page.push_str(&pct((1.0 + w.height / w.depth).sqrt() - 1.0, 0));
+    page.push_str(" here). The rows of the table above with \"mass-consistent velocity\" show what the choice changes for the crest.\n\n");
+    page.push_str(&format!(
+        "Data: theory only (docs/method.md §6). Runs: `{}` (CSV, summary.json per run).\n",
+        r.runs_dir
+    ));
+    crate::report::write_page(&suite.page("solitary.md"), &page)?;
+    Ok(PageSummary {
+        file: "solitary.md",
+        title: "Solitary wave in a channel (docs/method.md §7.2)",
+        lines: summary_lines,
+    })
+}
+
+/// The crest table: every sampled time of every run against theory.
+fn crest_table(runs: &[ChannelRun]) -> String {
     let mut table = Table::new(&[
         "run",
         "t (s)",
@@ -143,20 +410,24 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "crest height (m)",
         "height error / H",
     ]);
-    for (v, scene, o) in &outcomes {
-        let track = match crest_track(o) {
+    for run in runs {
+        let track = match &run.track {
             Ok(t) => t,
             Err(e) => {
-                table.row(&[v.title, "—", "—", "—", &format!("stopped: {e}"), "—", "—"]);
+                table.row(&[run.title, "—", "—", "—", &format!("stopped: {e}"), "—", "—"]);
                 continue;
             }
         };
-        let (h0, hh, x0, g) = wave_of(scene)?;
-        let c = theory::celerity(g, h0, hh);
+        let Wave {
+            height: hh,
+            x0,
+            celerity: c,
+            ..
+        } = run.wave;
         for &(t, x, ht) in track.iter().filter(|(t, ..)| *t > 0.0) {
             let xt = x0 + c * t;
             table.row(&[
-                v.title.to_string(),
+                run.title.to_string(),
                 sig(t, 3),
                 sig(x, 4),
                 sig(xt, 4),
@@ -165,128 +436,48 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
                 pct((ht - hh) / hh, 1),
             ]);
         }
-        let (ex, eh) = crest_errors(o, scene)?;
-        let fitted = fitted_celerity(o)?;
-        celerities.push((v.title, fitted, c));
-        h.num(
-            &format!("solitary.{}.celerity_error", v.label),
-            fitted / c - 1.0,
-            3,
-        );
-        h.num(
-            &format!("solitary.{}.crest_position_error_t1", v.label),
-            ex,
-            3,
-        );
-        h.num(
-            &format!("solitary.{}.crest_height_error_t1", v.label),
-            eh,
-            3,
-        );
-        summary_lines.push(format!(
-            "{}: at t = 1 s the crest position is off by {} of the distance travelled, its height by {} of H.",
-            v.title,
-            pct(ex, 2),
-            pct(eh, 1)
-        ));
     }
-    page.push_str("## Crest against theory\n\n");
-    page.push_str(&table.render());
-    let mut ct = Table::new(&[
-        "run",
-        "fitted celerity (m/s)",
-        "theory sqrt(g (h + H)) (m/s)",
-        "error",
-    ]);
-    for (title, fitted, c) in &celerities {
-        ct.row(&[
-            title.to_string(),
-            sig(*fitted, 4),
-            sig(*c, 4),
-            pct(fitted / c - 1.0, 2),
-        ]);
-    }
-    page.push_str(&format!(
-        "\nThe crest position at one instant jumps by up to a spacing as the ragged surface changes which column is \
-         highest; the celerity fitted by least squares to the crest track x(t) over {FIT_WINDOW:?} s (every sampled step) is \
-         the steadier measure:\n\n{}\n",
-        ct.render()
-    ));
-
-    // Profiles at the four times, with the theoretical profile.
-    page.push_str("\n## Free-surface profiles\n\nDots: tops of the lattice columns of the simulated fluid (η above still water); lines: the theoretical solitary wave at x0 + c t with height H.\n\n");
-    for (v, scene, o) in outcomes.iter().take(2) {
-        if o.summary.is_none() {
-            continue;
-        }
-        let (h0, hh, x0, g) = wave_of(scene)?;
-        let c = theory::celerity(g, h0, hh);
-        let mut series = Vec::new();
-        for &t in &TIMES {
-            let path = o.dir.join(format!("profile_t{t:.4}.csv"));
-            let cols = super::read_columns(&path, &["x_m", "eta_m"])?;
-            let pts: Vec<(f64, f64)> = cols[0]
-                .iter()
-                .copied()
-                .zip(cols[1].iter().copied())
-                .collect();
-            series.push(Series::points(format!("MPS t = {t} s"), pts));
-            let theory: Vec<(f64, f64)> = (0..=300)
-                .map(|k| {
-                    let x = 7.5 * k as f64 / 300.0;
-                    (x, theory::solitary_eta(x, x0 + c * t, h0, hh))
-                })
-                .collect();
-            series.push(Series::line(format!("theory t = {t} s"), theory));
-        }
-        let file = format!("solitary_profiles_{}.png", v.label);
-        plot::line_chart(
-            &suite.page(&file),
-            &format!("Solitary wave, {}", v.title),
-            "x (m)",
-            "η (m)",
-            &series,
-            Axes::linear().with_y_range(-0.06, 0.3),
-        )?;
-        page.push_str(&format!("![profiles, {}]({file})\n\n", v.title));
-    }
-
-    // Pressure field at t = 0.81 s.
-    page.push_str("## Pressure field at t = 0.81 s\n\nParticles coloured by pressure (fluid and wall particles). SPEC §5.1 expects, with eddy viscosity, pressure rising smoothly in layers from the surface to the bottom with a high-pressure zone under the crest, and a noisy field without it.\n\n");
-    for (v, scene, _) in outcomes.iter().take(2) {
-        let file = format!("solitary_pressure_{}.png", v.label);
-        match pressure_field(scene, 0.81, &suite.page(&file), v.title) {
-            Ok(noise) => page.push_str(&format!(
-                "![pressure, {}]({file})\n\nRoughness of the pressure field ({}): RMS difference between each fluid particle's pressure and the mean of its neighbours, {} Pa ({} of ρ g h).\n\n",
-                v.title, v.title, sig(noise, 3), pct(noise / (1000.0 * 9.81 * depth), 1)
-            )),
-            Err(e) => page.push_str(&format!("Pressure field of {} not drawn: {e}\n\n", v.title)),
-        }
-    }
-    // Velocity option: what the choice changes.
-    page.push_str("## The initial velocity (SPEC §4)\n\nThe paper's u = (η/h) sqrt(g h) is larger than the mass-consistent u = c η/(h + η) by sqrt(1 + H/h) at the crest (");
-    page.push_str(&pct((1.0 + height / depth).sqrt() - 1.0, 0));
-    page.push_str(" here). The rows of the table above with \"mass-consistent velocity\" show what the choice changes for the crest.\n\n");
-    page.push_str(&format!(
-        "Data: theory only (SPEC §4). Runs: `{}` (CSV, summary.json per run).\n",
-        suite.work.display()
-    ));
-    crate::report::write_page(&suite.page("solitary.md"), &page)?;
-    Ok(PageSummary {
-        file: "solitary.md",
-        title: "Solitary wave in a channel (SPEC §5.1)",
-        lines: summary_lines,
-    })
+    table.render()
 }
 
-/// Steps the scene to `time`, draws its pressure field, returns the RMS
+/// The profiles of a run beside the theoretical wave.
+fn plot_profiles(run: &ChannelRun, path: &std::path::Path) -> anyhow::Result<()> {
+    let mut series = Vec::new();
+    for (t, pts) in &run.profiles {
+        series.push(Series::points(format!("MPS t = {t} s"), pts.clone()));
+        series.push(Series::line(
+            format!("theory t = {t} s"),
+            theory_profile(&run.wave, *t),
+        ));
+    }
+    plot::line_chart(
+        path,
+        &format!("Solitary wave, {}", run.title),
+        "x (m)",
+        "η (m)",
+        &series,
+        Axes::linear().with_y_range(-0.06, 0.3),
+    )?;
+    Ok(())
+}
+
+/// Draws a pressure snapshot.
+fn plot_pressure(s: &PressureSnapshot, path: &std::path::Path, title: &str) -> anyhow::Result<()> {
+    plot::particle_field(
+        path,
+        &format!("Pressure at t = {:.2} s, {title}", s.time),
+        &s.xs,
+        &s.ys,
+        &s.ps,
+        "p (Pa)",
+        true,
+    )?;
+    Ok(())
+}
+
+/// Steps the scene to `time` and returns its pressure field with the RMS
 /// deviation of fluid pressures from their neighbours' mean (Pa).
-fn pressure_field(
-    scene: &Scene,
-    time: f64,
-    path: &std::path::Path,
-    title: &str,
-) -> anyhow::Result<f64> {
+pub fn pressure_snapshot(scene: &Scene, time: f64) -> anyhow::Result<PressureSnapshot> {
     let (particles, cfg) = scene.build()?;
     let mut sim = Simulation::new(particles, cfg)?;
     while sim.time() < time {
@@ -299,15 +490,6 @@ fn pressure_field(
     let xs: Vec<f64> = idx.iter().map(|&i| p.pos[i].x).collect();
     let ys: Vec<f64> = idx.iter().map(|&i| p.pos[i].y).collect();
     let ps: Vec<f64> = idx.iter().map(|&i| p.pressure[i]).collect();
-    plot::particle_field(
-        path,
-        &format!("Pressure at t = {:.2} s, {title}", sim.time()),
-        &xs,
-        &ys,
-        &ps,
-        "p (Pa)",
-        true,
-    )?;
     // Roughness: pressure minus the mean over neighbours within 1.5 l0.
     let nb = sim.neighbours();
     let l0 = sim.config().l0;
@@ -326,5 +508,37 @@ fn pressure_field(
             n += 1;
         }
     }
-    Ok((s2 / n.max(1) as f64).sqrt())
+    Ok(PressureSnapshot {
+        time: sim.time(),
+        xs,
+        ys,
+        ps,
+        roughness: (s2 / n.max(1) as f64).sqrt(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_theoretical_profile_peaks_at_the_moved_crest() {
+        let w = Wave {
+            depth: 0.5,
+            height: 0.2,
+            x0: 2.0,
+            celerity: 2.5,
+        };
+        // At t = 0.5 s the crest is at 3.25 m = 7.5 × 130/300.
+        let p = theory_profile(&w, 0.5);
+        assert_eq!(p.len(), 301);
+        let top = p
+            .iter()
+            .copied()
+            .fold((0.0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+        assert!(
+            (top.0 - 3.25).abs() < 1e-12 && (top.1 - 0.2).abs() < 1e-12,
+            "{top:?}"
+        );
+    }
 }

@@ -1,7 +1,12 @@
 //! Stability at the extremes: each run completes with bounded energy and
-//! no particle lost, or stops with a clear reason; never a NaN in a result.
+//! no particle lost, or stops with a clear reason (`docs/method.md` §3.7);
+//! never a NaN in a result.
+//!
+//! [`compute`] runs the matrix and returns a [`StabilityResult`];
+//! [`render`] writes `stability.md` from it.
 
-use super::{runup, scenes, Headlines, Outcome, PageSummary, Suite};
+use super::runup::{self, STUDY_RATIO};
+use super::{scenes, Headlines, Outcome, PageSummary, Suite};
 use crate::report::{pct, sig, Table};
 
 /// Figures read back from a run's `global.csv` (also for stopped runs).
@@ -60,20 +65,33 @@ pub fn has_non_finite(o: &Outcome) -> bool {
         })
 }
 
-/// Runs the matrix, writes `stability.md`.
-pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
-    let p = suite.profile.clone();
+/// One case of the matrix: what it is and how it is run.
+pub struct Case {
+    /// What the case is (a table row).
+    pub name: String,
+    /// Run label.
+    pub label: String,
+    /// Scene TOML text.
+    pub base: &'static str,
+    /// Scene overrides.
+    pub overrides: Vec<String>,
+}
+
+/// The cases of the matrix for the suite's profile.
+pub fn cases(suite: &Suite) -> anyhow::Result<Vec<Case>> {
+    let p = &suite.profile;
     let rs = p.runup_spacing;
-    let mut cases: Vec<(String, &str, Vec<String>)> = vec![
+    let fine = p.convergence_spacings[2];
+    let mut cases: Vec<(String, &'static str, Vec<String>)> = vec![
         (
             "run-up H/h = 0.7 (above the paper's range)".into(),
             scenes::RUNUP,
-            runup::overrides(0.7, rs),
+            runup::overrides(0.7, rs)?,
         ),
         (
             "run-up H/h = 0.6 at the coarsest spacing allowed (4 particles per H)".into(),
             scenes::RUNUP,
-            runup::overrides(0.6, 0.075),
+            runup::overrides(0.6, 0.075)?,
         ),
         (
             "still water at h/l0 = 5 (very coarse)".into(),
@@ -81,32 +99,26 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             vec!["numerics.particle_spacing=0.1".into()],
         ),
         (
-            format!(
-                "channel at the finest spacing, {} m",
-                sig(p.convergence_spacings[2], 3)
-            ),
+            format!("channel at the finest spacing, {} m", sig(fine, 3)),
             scenes::CHANNEL,
-            vec![format!(
-                "numerics.particle_spacing={}",
-                p.convergence_spacings[2]
-            )],
+            vec![format!("numerics.particle_spacing={fine}")],
         ),
     ];
     for cr in [0.05, 0.3, 0.5, 0.6] {
-        let mut ov = runup::overrides(0.41, rs);
+        let mut ov = runup::overrides(STUDY_RATIO, rs)?;
         ov.push(format!(
             "numerics.time_step={{kind=\"adaptive\",courant={cr}}}"
         ));
         cases.push((
-            format!("run-up H/h = 0.41, Courant number {cr}"),
+            format!("run-up H/h = {STUDY_RATIO}, Courant number {cr}"),
             scenes::RUNUP,
             ov,
         ));
     }
-    let mut ov = runup::overrides(0.41, rs);
+    let mut ov = runup::overrides(STUDY_RATIO, rs)?;
     ov.push("numerics.time_step={kind=\"fixed\",dt=0.01,max_courant=0.5}".into());
     cases.push((
-        "run-up H/h = 0.41, fixed Δt = 0.01 s".into(),
+        format!("run-up H/h = {STUDY_RATIO}, fixed Δt = 0.01 s"),
         scenes::RUNUP,
         ov,
     ));
@@ -118,6 +130,76 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             format!("numerics.end_time={}", p.long_still_end),
         ],
     ));
+    Ok(cases
+        .into_iter()
+        .enumerate()
+        .map(|(k, (name, base, overrides))| Case {
+            // The finest channel run is the convergence study's: reuse it.
+            label: if k == 3 {
+                format!("conv_channel_{:05}", (fine * 1e4).round() as i64)
+            } else {
+                format!("stab_{k:02}")
+            },
+            name,
+            base,
+            overrides,
+        })
+        .collect())
+}
+
+/// What one case gave.
+#[derive(Debug, Clone)]
+pub struct CaseResult {
+    /// What the case is.
+    pub name: String,
+    /// Why the run stopped, if it did.
+    pub stopped: Option<String>,
+    /// Its energy figures, if `global.csv` could be read.
+    pub energy: Option<Energy>,
+    /// Whether a result file holds a non-finite value.
+    pub non_finite: bool,
+    /// Wall-face contacts of a completed run.
+    pub wall_contacts: Option<usize>,
+}
+
+/// The figures of the stability page.
+#[derive(Debug, Clone)]
+pub struct StabilityResult {
+    /// Every case, in the order of [`cases`].
+    pub cases: Vec<CaseResult>,
+}
+
+impl StabilityResult {
+    /// (completed, stopped, with a non-finite value in a result file).
+    pub fn counts(&self) -> (usize, usize, usize) {
+        let stopped = self.cases.iter().filter(|c| c.stopped.is_some()).count();
+        let nan = self.cases.iter().filter(|c| c.non_finite).count();
+        (self.cases.len() - stopped, stopped, nan)
+    }
+}
+
+/// Runs the matrix.
+pub fn compute(suite: &mut Suite) -> anyhow::Result<StabilityResult> {
+    let mut out = Vec::new();
+    for c in cases(suite)? {
+        let o = suite.run(&c.label, c.base, &c.overrides)?;
+        out.push(CaseResult {
+            name: c.name,
+            stopped: o.error.clone(),
+            energy: energy(&o).ok(),
+            non_finite: has_non_finite(&o),
+            wall_contacts: o.summary.as_ref().map(|s| s.global.wall_contacts_total),
+        });
+    }
+    Ok(StabilityResult { cases: out })
+}
+
+/// Writes `stability.md`; adds the headlines.
+pub fn render(
+    r: &StabilityResult,
+    suite: &Suite,
+    h: &mut Headlines,
+) -> anyhow::Result<PageSummary> {
     let mut t = Table::new(&[
         "case",
         "outcome",
@@ -127,66 +209,43 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "reached t (s)",
         "wall-face contacts",
     ]);
-    let (mut completed, mut stopped, mut nan) = (0, 0, 0);
-    for (k, (name, base, ov)) in cases.iter().enumerate() {
-        // The finest channel run is the convergence study's: reuse it.
-        let label = if name.starts_with("channel at the finest") {
-            format!(
-                "conv_channel_{:05}",
-                (p.convergence_spacings[2] * 1e4).round() as i64
-            )
-        } else {
-            format!("stab_{k:02}")
+    for (k, c) in r.cases.iter().enumerate() {
+        let outcome = match &c.stopped {
+            None => "completed".to_string(),
+            Some(e) => format!("stopped: {e}"),
         };
-        let o = suite.run(&label, base, ov)?;
-        let outcome = match &o.error {
-            None => {
-                completed += 1;
-                "completed".to_string()
-            }
-            Some(e) => {
-                stopped += 1;
-                format!("stopped: {e}")
-            }
-        };
-        let (particles, drift, kmax, reached) = match energy(&o) {
-            Ok(e) => (
+        let (particles, drift, kmax, reached) = match &c.energy {
+            Some(e) => (
                 format!("{} → {}", e.fluid.0, e.fluid.1),
                 pct((e.total.1 - e.total.0) / e.total.0, 3),
                 sig(e.kinetic_max, 3),
                 sig(e.last_time, 3),
             ),
-            Err(_) => ("—".into(), "—".into(), "—".into(), "—".into()),
+            None => ("—".into(), "—".into(), "—".into(), "—".into()),
         };
-        if has_non_finite(&o) {
-            nan += 1;
-        }
         h.text(
             &format!("stability.{k:02}"),
             outcome.split(':').next().unwrap_or("").to_string(),
         );
-        let contacts = o
-            .summary
-            .as_ref()
-            .map_or("—".into(), |s| s.global.wall_contacts_total.to_string());
         t.row(&[
-            name.clone(),
+            c.name.clone(),
             outcome.replace('|', "/"),
             particles,
             drift,
             kmax,
             reached,
-            contacts,
+            c.wall_contacts.map_or("—".into(), |n| n.to_string()),
         ]);
     }
+    let (completed, stopped, nan) = r.counts();
     let mut page = String::from("# Stability at the extremes\n\n");
     page.push_str(
         "**Compared:** every run either completes — with its energy drift (change of kinetic + potential energy over \
          the run, relative to the start; gravity waves convert one into the other, dissipation lowers the sum) and its \
-         particle count — or stops with the solver's or the scene validator's reason. No result file may hold a non-finite value. \
-         Courant numbers above 0.5 are refused by the scene validator; between 0.1 and 0.5 they run with a warning. \
+         particle count — or stops with the solver's or the scene validator's reason (docs/method.md §3.7). No result file may hold a non-finite value. \
+         Courant numbers above 0.5 are refused by the scene validator; between 0.1 and 0.5 they run with a warning (docs/method.md §3.6). \
          Wall-face contacts: how many times, summed over the steps of a completed run, the tank faces stopped a fluid \
-         particle that the wall particles alone would have let through or past (`numerics.wall_faces`).\n\n",
+         particle that the wall particles alone would have let through or past (`numerics.wall_faces`, docs/method.md §3.5).\n\n",
     );
     page.push_str(&t.render());
     page.push_str(&format!(
@@ -201,4 +260,28 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         title: "Stability at the extremes",
         lines: vec![format!("{completed} runs completed, {stopped} stopped with a reason, {nan} result files holding a non-finite value.")],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_split_completed_from_stopped_and_count_non_finite_files() {
+        let case = |stopped: Option<&str>, non_finite| CaseResult {
+            name: String::new(),
+            stopped: stopped.map(str::to_string),
+            energy: None,
+            non_finite,
+            wall_contacts: None,
+        };
+        let r = StabilityResult {
+            cases: vec![
+                case(None, false),
+                case(Some("Courant"), false),
+                case(None, true),
+            ],
+        };
+        assert_eq!(r.counts(), (2, 1, 1));
+    }
 }

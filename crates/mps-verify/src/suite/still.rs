@@ -1,6 +1,10 @@
-//! Still water: pressure against depth beside ρ g z, the bottom-pressure
-//! error and its time history, the pressure noise, and the spurious
-//! kinetic energy.
+//! Still water (`docs/method.md` §7.1): pressure against depth beside
+//! ρ g z, the bottom-pressure error and its time history, the pressure
+//! noise, and the spurious kinetic energy.
+//!
+//! [`compute`] runs the PPE variants ([`still_water`] steps the simulation
+//! itself, to read the bed's pressures every step) and returns a
+//! [`StillResult`]; [`render`] writes `still_water.md` and its plots.
 
 use super::{scenes, Headlines, PageSummary, Suite};
 use crate::plot::{self, Axes, LegendPosition, Series};
@@ -34,7 +38,11 @@ pub struct StillFigures {
 
 /// The PPE variants compared: (label, headline tag, scene overrides).
 pub const VARIANTS: [(&str, &str, &[&str]); 3] = [
-    ("SPEC §3 number-density source (default)", "default", &[]),
+    (
+        "number-density source, docs/method.md §3.3 (default)",
+        "default",
+        &[],
+    ),
     (
         "mixed source, γ = 0.2",
         "mixed",
@@ -50,6 +58,23 @@ pub const VARIANTS: [(&str, &str, &[&str]); 3] = [
         ],
     ),
 ];
+
+/// Mean and (population) standard deviation of the values.
+pub fn mean_and_std(values: &[f64]) -> (f64, f64) {
+    let mean = values.iter().sum::<f64>() / values.len() as f64;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / values.len() as f64;
+    (mean, var.sqrt())
+}
+
+/// Mean of the values of (t, value) pairs with `from` <= t < `to`; 0 for none.
+pub fn window_mean(series: &[(f64, f64)], from: f64, to: f64) -> f64 {
+    let v: Vec<f64> = series
+        .iter()
+        .filter(|(t, _)| *t >= from && *t < to)
+        .map(|x| x.1)
+        .collect();
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
 
 /// Runs still water at h/l0 = `per_depth` to `end` s with scene overrides `extra`.
 pub fn still_water(per_depth: f64, end: f64, extra: &[&str]) -> anyhow::Result<StillFigures> {
@@ -100,16 +125,8 @@ pub fn still_water(per_depth: f64, end: f64, extra: &[&str]) -> anyhow::Result<S
         .filter(|(t, _)| *t >= 0.5 * end)
         .map(|x| x.1)
         .collect();
-    let mean = window.iter().sum::<f64>() / window.len() as f64;
-    let var = window.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / window.len() as f64;
-    let quarter = |a: f64, b: f64| {
-        let v: Vec<f64> = kinetic
-            .iter()
-            .filter(|(t, _)| *t >= a * end && *t < b * end)
-            .map(|x| x.1)
-            .collect();
-        v.iter().sum::<f64>() / v.len().max(1) as f64
-    };
+    let (mean, std) = mean_and_std(&window);
+    let quarter = |a: f64, b: f64| window_mean(&kinetic, a * end, b * end);
     let p = &sim.particles;
     let profile = (0..p.len())
         .filter(|&i| p.kind[i] != Kind::Dummy && p.pos[i].y < depth + 1e-9)
@@ -117,7 +134,7 @@ pub fn still_water(per_depth: f64, end: f64, extra: &[&str]) -> anyhow::Result<S
         .collect();
     Ok(StillFigures {
         bottom_ratio: mean,
-        noise: var.sqrt(),
+        noise: std,
         kinetic_quarters: (quarter(0.5, 0.75), quarter(0.75, 1.0 + 1e-9)),
         surface_rise: rise / spacing,
         fluid: (fluid0, p.count(Kind::Fluid)),
@@ -128,21 +145,59 @@ pub fn still_water(per_depth: f64, end: f64, extra: &[&str]) -> anyhow::Result<S
     })
 }
 
-/// Runs the case, writes `still_water.md`.
-pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
+/// What the page explains about the spurious kinetic energy and the exact
+/// projection (measured once, see the tests it names).
+const NOTES: &str = "\n**Kinetic energy, approximate projection (docs/method.md §3):** the spurious currents live in the top rows of \
+    particles. Free-surface particles get only about half of the support of a full neighbourhood from the MPS \
+    gradient, and the second row is flagged as surface too (n = 0.947 n0 < β n0 with the quartic spline at \
+    r_e = 3.1 l0), so a lattice at rest is not at rest: in its first step the top rows fall, an rms spurious \
+    acceleration of 2.8 m/s² over the fluid (test `a_lattice_of_still_water_is_held_up_by_the_exact_projection`). \
+    The top row then sinks 0.2–0.35 l0 and loses particles to the second row, and particles that cross the \
+    surface threshold switch between p = 0 and a solved pressure. Measured on 4 s runs: the \
+    energy grows with the length of the free surface, does not change when Δt is halved, and keeps growing \
+    with each variant tried — β = 0.9, r_e = 2.1 l0, the corrected gradient, Fickian particle shifting, \
+    collision at 0.8 l0, ν_t up to 0.01 m²/s with the mixed source.\n\n\
+    **Exact projection (docs/method.md §4):** the PPE is GᵀG p = b with G = −Dᵀ the adjoint of the MPS divergence (corrected by \
+    the moment matrix so that it is exact for linear velocity fields at the surface), so the correction is an \
+    orthogonal projection and never adds kinetic energy (tests `symmetric_gradient_is_the_negative_adjoint_of_the_\
+    divergence`, `exact_projection_removes_the_divergence_and_never_adds_energy`, \
+    `exact_projection_divergence_is_exact_for_linear_fields_at_the_surface`). No fluid particle is flagged as \
+    surface: in G a missing neighbour acts as one at −p_i, which puts p = 0 about half a spacing above the top \
+    row: a straight-line fit of the fluid pressure (h/l0 = 20, t = 4 s) has p = 0 at h + 0.41 l0 and a slope \
+    1.2 % above ρ g. The bed's wall row reads 4.4 % below that line (its pressures are fitted to the fluid's \
+    gradients, not extrapolated), hence the −1.2 % above. A lattice at rest starts with 0.49 m/s² of spurious acceleration instead of 2.8, what the stabilisation ε K \
+    (which keeps the alternating null modes of G from growing) leaves. Measured on the other scenes with the \
+    same settings (add `--set 'numerics.ppe.source={kind=\"mixed\",gamma=0.2}' --set \
+    'numerics.ppe.projection={kind=\"exact\"}' --set numerics.ppe.clamp_negative=false` to `mps run`; one \
+    thread, the machine not quiet, so the cost ratios are rough):\n\n\
+    | scene | default (approximate, docs/method.md §3.3 source) | exact projection |\n\
+    |---|---|---|\n\
+    | solitary channel, H/h = 0.4: crest at t = 1 s (theory x = 5.12 m, H = 0.2 m) | x = 4.939 m, H = 0.190 m | x = 5.081 m, H = 0.187 m |\n\
+    | solitary channel: total energy change over 1 s | +47 J/m (−34 to +47 on the way) | −20 J/m (−22 in the first step) |\n\
+    | run-up, H/h = 0.3: R/h | 0.615 | 0.605 |\n\
+    | run-up: total energy change over 1.8 s | +9 J/m (−19 to +55 on the way) | −29 J/m (−22 in the first step) |\n\
+    | dam break (0.0073 m): surge front at t = 0.2 s | 0.422 m | 0.407 m |\n\
+    | wall time per step, exact / default | 1 | 1.6× (channel), 2.1× (run-up), 2.8× (dam break) |\n\n\
+    The first step of the exact projection removes the part of the initial solitary-wave velocity field that \
+    is not discretely divergence-free (12 % of its kinetic energy in the run-up tank); after that the energy \
+    changes little. Because it costs 1.6–2.8 times as much per step in these scenes (about 4 times in still \
+    water, reports/performance.md) and the validation suite's figures are pinned with the default, it is an \
+    option, not (yet) the default.\n\n";
+
+/// The figures of the still-water page.
+#[derive(Debug, Clone)]
+pub struct StillResult {
+    /// h / l0.
+    pub per_depth: f64,
+    /// End time, s.
+    pub end: f64,
+    /// (variant name, figures) in the order of [`VARIANTS`].
+    pub figures: Vec<(&'static str, StillFigures)>,
+}
+
+/// Runs every variant of [`VARIANTS`].
+pub fn compute(suite: &mut Suite) -> anyhow::Result<StillResult> {
     let (per_depth, end) = (suite.profile.still_per_depth, suite.profile.still_end);
-    let mut page = String::from("# Still water\n\n");
-    page.push_str(&format!(
-        "**Compared:** pressure against depth with the hydrostatic ρ g z; the bottom pressure (mean over the bed's wall \
-         particles in the middle half of the tank) against ρ g h, averaged over the second half of the run; its noise \
-         (standard deviation over that window, relative to ρ g h), which is what users of particle codes complain about \
-         most; and the kinetic energy of the spurious currents, which should decay in still water. Three PPE variants \
-         are compared: SPEC §3's number-density source (the solver's and the scenes' default), the mixed source of \
-         Tanaka & Masunaga (2010) with γ = 0.2, and the exact projection (`numerics.ppe.projection = {{ kind = \
-         \"exact\" }}`, ε = 0.05) with that mixed source.\n\n\
-         **Settings:** tank 1.0 m, h = 0.5 m, h/l0 = {per_depth}, end time {end} s, inviscid (ν = 0), quartic spline \
-         r_e = 3.1 l0, Courant 0.1 (Δt_max from sqrt(g h)), collision 0.5 l0.\n\n"
-    ));
     let mut figures = Vec::new();
     for (name, _, extra) in VARIANTS {
         (suite.log)(&format!(
@@ -151,6 +206,70 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         ));
         figures.push((name, still_water(per_depth, end, extra)?));
     }
+    Ok(StillResult {
+        per_depth,
+        end,
+        figures,
+    })
+}
+
+/// Writes `still_water.md` and its plots; adds the headlines.
+pub fn render(r: &StillResult, suite: &Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
+    let (per_depth, end) = (r.per_depth, r.end);
+    let mut page = String::from("# Still water\n\n");
+    page.push_str(&format!(
+        "**Compared:** pressure against depth with the hydrostatic ρ g z; the bottom pressure (mean over the bed's wall \
+         particles in the middle half of the tank) against ρ g h, averaged over the second half of the run; its noise \
+         (standard deviation over that window, relative to ρ g h), which is what users of particle codes complain about \
+         most; and the kinetic energy of the spurious currents, which should decay in still water. Three PPE variants \
+         are compared: the number-density source of docs/method.md §3.3 (the solver's and the scenes' default), the mixed source of \
+         Tanaka & Masunaga (2010) with γ = 0.2, and the exact projection of docs/method.md §4 (`numerics.ppe.projection = {{ kind = \
+         \"exact\" }}`, ε = 0.05) with that mixed source.\n\n\
+         **Settings:** tank 1.0 m, h = 0.5 m, h/l0 = {per_depth}, end time {end} s, inviscid (ν = 0), quartic spline \
+         r_e = 3.1 l0, Courant 0.1 (Δt_max from sqrt(g h)), collision 0.5 l0.\n\n"
+    ));
+    page.push_str(&figures_table(&r.figures));
+    page.push_str(NOTES);
+    plot_still(r, suite)?;
+    page.push_str("![pressure against depth](still_water_profile.png)\n\n![bottom pressure](still_water_history.png)\n\n![kinetic energy](still_water_energy.png)\n");
+    crate::report::write_page(&suite.page("still_water.md"), &page)?;
+    let mut lines = Vec::new();
+    for (k, (name, f)) in r.figures.iter().enumerate() {
+        let tag = VARIANTS[k].1;
+        h.num(
+            &format!("still.{tag}.bottom_pressure_ratio"),
+            f.bottom_ratio,
+            4,
+        );
+        h.num(&format!("still.{tag}.noise"), f.noise, 2);
+        h.num(&format!("still.{tag}.kinetic_q3"), f.kinetic_quarters.0, 2);
+        h.num(&format!("still.{tag}.kinetic_q4"), f.kinetic_quarters.1, 2);
+        h.text(
+            &format!("still.{tag}.fluid_kept"),
+            format!("{}/{}", f.fluid.1, f.fluid.0),
+        );
+        let decays = f.kinetic_quarters.1 < f.kinetic_quarters.0;
+        lines.push(format!(
+            "{name}: bottom pressure {} of ρ g h (error {}), noise {} of ρ g h; kinetic energy {} ({} → {} J/m); {} of {} particles kept.",
+            sig(f.bottom_ratio, 4),
+            pct(f.bottom_ratio - 1.0, 2),
+            pct(f.noise, 1).trim_start_matches('+'),
+            if decays { "decays" } else { "does not decay" },
+            sig(f.kinetic_quarters.0, 3),
+            sig(f.kinetic_quarters.1, 3),
+            f.fluid.1,
+            f.fluid.0
+        ));
+    }
+    Ok(PageSummary {
+        file: "still_water.md",
+        title: "Still water",
+        lines,
+    })
+}
+
+/// The table of figures, one column per variant (Markdown).
+fn figures_table(figures: &[(&str, StillFigures)]) -> String {
     let mut header = vec!["figure"];
     header.extend(VARIANTS.iter().map(|v| v.0));
     let mut t = Table::new(&header);
@@ -192,46 +311,12 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
     row(&mut t, "steps, particles, wall time", &|f| {
         format!("{}, {}, {} s", f.cost.0, f.cost.2, sig(f.cost.1, 3))
     });
-    page.push_str(&t.render());
-    page.push_str(
-        "\n**Kinetic energy, approximate projection (SPEC §3):** the spurious currents live in the top rows of \
-         particles. Free-surface particles get only about half of the support of a full neighbourhood from the MPS \
-         gradient, and the second row is flagged as surface too (n = 0.947 n0 < β n0 with the quartic spline at \
-         r_e = 3.1 l0), so a lattice at rest is not at rest: in its first step the top rows fall, an rms spurious \
-         acceleration of 2.8 m/s² over the fluid (test `a_lattice_of_still_water_is_held_up_by_the_exact_projection`). \
-         The top row then sinks 0.2–0.35 l0 and loses particles to the second row, and particles that cross the \
-         surface threshold switch between p = 0 and a solved pressure. Measured on 4 s runs (issue 2 note): the \
-         energy grows with the length of the free surface, does not change when Δt is halved, and keeps growing \
-         with each variant tried — β = 0.9, r_e = 2.1 l0, the corrected gradient, Fickian particle shifting, \
-         collision at 0.8 l0, ν_t up to 0.01 m²/s with the mixed source.\n\n\
-         **Exact projection:** the PPE is GᵀG p = b with G = −Dᵀ the adjoint of the MPS divergence (corrected by \
-         the moment matrix so that it is exact for linear velocity fields at the surface), so the correction is an \
-         orthogonal projection and never adds kinetic energy (tests `symmetric_gradient_is_the_negative_adjoint_of_the_\
-         divergence`, `exact_projection_removes_the_divergence_and_never_adds_energy`, \
-         `exact_projection_divergence_is_exact_for_linear_fields_at_the_surface`). No fluid particle is flagged as \
-         surface: in G a missing neighbour acts as one at −p_i, which puts p = 0 about half a spacing above the top \
-         row: a straight-line fit of the fluid pressure (h/l0 = 20, t = 4 s) has p = 0 at h + 0.41 l0 and a slope \
-         1.2 % above ρ g. The bed's wall row reads 4.4 % below that line (its pressures are fitted to the fluid's \
-         gradients, not extrapolated), hence the −1.2 % above. A lattice at rest starts with 0.49 m/s² of spurious acceleration instead of 2.8, what the stabilisation ε K \
-         (which keeps the alternating null modes of G from growing) leaves. Measured on the other scenes with the \
-         same settings (add `--set 'numerics.ppe.source={kind=\"mixed\",gamma=0.2}' --set \
-         'numerics.ppe.projection={kind=\"exact\"}' --set numerics.ppe.clamp_negative=false` to `mps run`; one \
-         thread, the machine not quiet, so the cost ratios are rough):\n\n\
-         | scene | default (approximate, SPEC §3 source) | exact projection |\n\
-         |---|---|---|\n\
-         | solitary channel, H/h = 0.4: crest at t = 1 s (theory x = 5.12 m, H = 0.2 m) | x = 4.939 m, H = 0.190 m | x = 5.081 m, H = 0.187 m |\n\
-         | solitary channel: total energy change over 1 s | +47 J/m (−34 to +47 on the way) | −20 J/m (−22 in the first step) |\n\
-         | run-up, H/h = 0.3: R/h | 0.615 | 0.605 |\n\
-         | run-up: total energy change over 1.8 s | +9 J/m (−19 to +55 on the way) | −29 J/m (−22 in the first step) |\n\
-         | dam break (0.0073 m): surge front at t = 0.2 s | 0.422 m | 0.407 m |\n\
-         | wall time per step, exact / default | 1 | 1.6× (channel), 2.1× (run-up), 2.8× (dam break) |\n\n\
-         The first step of the exact projection removes the part of the initial solitary-wave velocity field that \
-         is not discretely divergence-free (12 % of its kinetic energy in the run-up tank); after that the energy \
-         changes little. Because it costs 1.6–2.8 times as much per step in these scenes (about 4 times in still \
-         water, reports/performance.md) and the validation suite's figures are pinned with the default, it is an \
-         option, not (yet) the default.\n\n",
-    );
-    let f = &figures[0].1;
+    t.render()
+}
+
+/// The profile, bottom-pressure and kinetic-energy plots.
+fn plot_still(r: &StillResult, suite: &Suite) -> anyhow::Result<()> {
+    let f = &r.figures[0].1;
     plot::line_chart(
         &suite.page("still_water_profile.png"),
         "Still water: pressure against depth at the end (default source)",
@@ -248,10 +333,10 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "Still water: bottom pressure",
         "t (s)",
         "p_bottom / (ρ g h)",
-        &figures
+        &r.figures
             .iter()
             .map(|(name, f)| Series::line(*name, f.history.clone()))
-            .chain([Series::line("ρ g h", vec![(0.0, 1.0), (end, 1.0)])])
+            .chain([Series::line("ρ g h", vec![(0.0, 1.0), (r.end, 1.0)])])
             .collect::<Vec<_>>(),
         Axes::linear(),
     )?;
@@ -260,45 +345,28 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "Still water: kinetic energy of the spurious currents",
         "t (s)",
         "kinetic energy (J/m)",
-        &figures
+        &r.figures
             .iter()
             .map(|(name, f)| Series::line(*name, f.kinetic.clone()))
             .collect::<Vec<_>>(),
         Axes::linear(),
     )?;
-    page.push_str("![pressure against depth](still_water_profile.png)\n\n![bottom pressure](still_water_history.png)\n\n![kinetic energy](still_water_energy.png)\n");
-    crate::report::write_page(&suite.page("still_water.md"), &page)?;
-    let mut lines = Vec::new();
-    for (k, (name, f)) in figures.iter().enumerate() {
-        let tag = VARIANTS[k].1;
-        h.num(
-            &format!("still.{tag}.bottom_pressure_ratio"),
-            f.bottom_ratio,
-            4,
-        );
-        h.num(&format!("still.{tag}.noise"), f.noise, 2);
-        h.num(&format!("still.{tag}.kinetic_q3"), f.kinetic_quarters.0, 2);
-        h.num(&format!("still.{tag}.kinetic_q4"), f.kinetic_quarters.1, 2);
-        h.text(
-            &format!("still.{tag}.fluid_kept"),
-            format!("{}/{}", f.fluid.1, f.fluid.0),
-        );
-        let decays = f.kinetic_quarters.1 < f.kinetic_quarters.0;
-        lines.push(format!(
-            "{name}: bottom pressure {} of ρ g h (error {}), noise {} of ρ g h; kinetic energy {} ({} → {} J/m); {} of {} particles kept.",
-            sig(f.bottom_ratio, 4),
-            pct(f.bottom_ratio - 1.0, 2),
-            pct(f.noise, 1).trim_start_matches('+'),
-            if decays { "decays" } else { "does not decay" },
-            sig(f.kinetic_quarters.0, 3),
-            sig(f.kinetic_quarters.1, 3),
-            f.fluid.1,
-            f.fluid.0
-        ));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_and_std_of_known_values() {
+        assert_eq!(mean_and_std(&[1.0, 3.0, 1.0, 3.0]), (2.0, 1.0));
     }
-    Ok(PageSummary {
-        file: "still_water.md",
-        title: "Still water",
-        lines,
-    })
+
+    #[test]
+    fn window_mean_is_half_open_and_zero_when_empty() {
+        let s = [(0.0, 1.0), (1.0, 2.0), (2.0, 4.0), (3.0, 8.0)];
+        assert_eq!(window_mean(&s, 1.0, 3.0), 3.0);
+        assert_eq!(window_mean(&s, 5.0, 6.0), 0.0);
+    }
 }

@@ -1,10 +1,16 @@
 //! The speed–accuracy trade: for each setting, wall time and particle-steps
-//! against the run-up error (vs the laboratory point at H/h = 0.41) and the
-//! crest-position error at t = 1 s (vs theory).
+//! against the run-up error (vs the laboratory point at H/h =
+//! [`runup::STUDY_RATIO`]) and the crest-position error at t = 1 s (vs
+//! theory); the Pareto fronts of `docs/method.md` §9.
+//!
+//! [`compute`] runs the settings and returns a [`TradeoffResult`];
+//! [`render`] writes `speed_accuracy.md` and its plot from it.
 
-use super::{runup, scenes, solitary, Headlines, PageSummary, Suite};
+use super::runup::{self, STUDY_RATIO};
+use super::{scenes, solitary, Headlines, PageSummary, Suite};
 use crate::metrics::pareto_front;
 use crate::plot::{self, Axes, LegendPosition, Series};
+use crate::reference::RunupData;
 use crate::report::{pct, sig, Table};
 use mps_cases::Scene;
 
@@ -13,8 +19,6 @@ use mps_cases::Scene;
 pub const CREST_TOLERANCE: f64 = 0.01;
 /// See [`CREST_TOLERANCE`].
 pub const RUNUP_TOLERANCE: f64 = 0.1;
-/// Laboratory R/h at H/h = 0.41 (data/runup_vertical_wall_experiments.csv).
-pub const LAB_RUNUP_041: f64 = 1.02;
 
 struct Setting {
     label: String,
@@ -34,7 +38,7 @@ pub struct Measured {
     pub wall_s: f64,
     /// Particle-steps of both runs.
     pub particle_steps: f64,
-    /// |R/h − 1.02|, in h.
+    /// |R/h − laboratory R/h| at H/h = [`STUDY_RATIO`], in h.
     pub runup_error: Option<f64>,
     /// |crest position error| / (c t) at t = 1 s.
     pub crest_error: Option<f64>,
@@ -109,18 +113,60 @@ fn settings(suite: &Suite) -> Vec<Setting> {
     v
 }
 
-/// Runs every setting, writes `speed_accuracy.md`.
-pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
+/// The figures of the speed–accuracy page.
+#[derive(Debug, Clone)]
+pub struct TradeoffResult {
+    /// Laboratory R/h at [`STUDY_RATIO`].
+    pub lab_runup: f64,
+    /// Every setting, in the order run.
+    pub measured: Vec<Measured>,
+    /// Indices into `measured` of the Pareto front (wall time, run-up error).
+    pub front_runup: Vec<usize>,
+    /// Indices into `measured` of the Pareto front (wall time, crest error).
+    pub front_crest: Vec<usize>,
+    /// Index of the cheapest setting (particle-steps) within both tolerances.
+    pub recommended: Option<usize>,
+}
+
+/// Whether a setting is within [`CREST_TOLERANCE`] and [`RUNUP_TOLERANCE`].
+pub fn within_tolerances(m: &Measured) -> bool {
+    m.crest_error.is_some_and(|e| e <= CREST_TOLERANCE)
+        && m.runup_error.is_some_and(|e| e <= RUNUP_TOLERANCE)
+}
+
+/// Index of the setting with the fewest particle-steps among those within
+/// both tolerances.
+pub fn cheapest_within_tolerances(measured: &[Measured]) -> Option<usize> {
+    measured
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| within_tolerances(m))
+        .min_by(|a, b| a.1.particle_steps.total_cmp(&b.1.particle_steps))
+        .map(|(k, _)| k)
+}
+
+/// Pareto front of (wall time, `error`); a missing error is never on it.
+pub fn front(measured: &[Measured], error: impl Fn(&Measured) -> Option<f64>) -> Vec<usize> {
+    let pts: Vec<(f64, f64)> = measured
+        .iter()
+        .map(|m| (m.wall_s, error(m).unwrap_or(f64::NAN)))
+        .collect();
+    pareto_front(&pts)
+}
+
+/// Runs every setting.
+pub fn compute(suite: &mut Suite) -> anyhow::Result<TradeoffResult> {
     let scene = Scene::from_toml_str_with(scenes::CHANNEL, &[], None)?;
+    let lab_runup = RunupData::embedded().single_at(STUDY_RATIO)?;
     let mut measured = Vec::new();
     for (k, s) in settings(suite).into_iter().enumerate() {
-        let mut ru = runup::overrides(0.41, s.spacing);
+        let mut ru = runup::overrides(STUDY_RATIO, s.spacing)?;
         ru.extend(s.extra.iter().cloned());
         let a = suite.run(&format!("trade_{k:02}_runup"), scenes::RUNUP, &ru)?;
         let mut ch = vec![format!("numerics.particle_spacing={}", s.spacing)];
         ch.extend(s.extra.iter().cloned());
         let c = suite.run(&format!("trade_{k:02}_channel"), scenes::CHANNEL, &ch)?;
-        let runup_error = runup::max_runup(&a).ok().map(|r| (r - LAB_RUNUP_041).abs());
+        let runup_error = runup::max_runup(&a).ok().map(|r| (r - lab_runup).abs());
         let crest_error = solitary::crest_errors(&c, &scene).ok().map(|e| e.0.abs());
         measured.push(Measured {
             label: s.label,
@@ -132,15 +178,34 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             crest_error,
         });
     }
-    let front = |f: &dyn Fn(&Measured) -> Option<f64>| -> Vec<usize> {
-        let pts: Vec<(f64, f64)> = measured
-            .iter()
-            .map(|m| (m.wall_s, f(m).unwrap_or(f64::NAN)))
-            .collect();
-        pareto_front(&pts)
-    };
-    let front_crest = front(&|m| m.crest_error);
-    let front_runup = front(&|m| m.runup_error);
+    Ok(TradeoffResult {
+        lab_runup,
+        front_crest: front(&measured, |m| m.crest_error),
+        front_runup: front(&measured, |m| m.runup_error),
+        recommended: cheapest_within_tolerances(&measured),
+        measured,
+    })
+}
+
+/// The recommendation sentence.
+fn recommendation(r: &TradeoffResult) -> String {
+    match r.recommended.map(|k| &r.measured[k]) {
+        Some(m) => format!(
+            "The cheapest setting that meets crest position within {} and run-up within {RUNUP_TOLERANCE} h: **{}** ({} particle-steps, {} s here).",
+            pct(CREST_TOLERANCE, 0).trim_start_matches('+'),
+            m.description,
+            sig(m.particle_steps, 3),
+            sig(m.wall_s, 3)
+        ),
+        None => format!(
+            "No setting tried meets both crest position within {} and run-up within {RUNUP_TOLERANCE} h.",
+            pct(CREST_TOLERANCE, 0).trim_start_matches('+')
+        ),
+    }
+}
+
+/// Writes `speed_accuracy.md` and `speed_accuracy.png`; adds the headlines.
+pub fn render(r: &TradeoffResult, suite: &Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
     let mut t = Table::new(&[
         "setting",
         "wall time (s)",
@@ -150,12 +215,12 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "crest error / (c t)",
         "Pareto",
     ]);
-    for (k, m) in measured.iter().enumerate() {
+    for (k, m) in r.measured.iter().enumerate() {
         let mut marks = Vec::new();
-        if front_runup.contains(&k) {
+        if r.front_runup.contains(&k) {
             marks.push("run-up");
         }
-        if front_crest.contains(&k) {
+        if r.front_crest.contains(&k) {
             marks.push("crest");
         }
         t.row(&[
@@ -178,40 +243,39 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
             ),
         );
     }
-    let ok = |m: &Measured| {
-        m.crest_error.is_some_and(|e| e <= CREST_TOLERANCE)
-            && m.runup_error.is_some_and(|e| e <= RUNUP_TOLERANCE)
-    };
-    let best = measured
-        .iter()
-        .filter(|m| ok(m))
-        .min_by(|a, b| a.particle_steps.total_cmp(&b.particle_steps));
-    let recommendation = match best {
-        Some(m) => format!(
-            "The cheapest setting that meets crest position within {} and run-up within {RUNUP_TOLERANCE} h: **{}** ({} particle-steps, {} s here).",
-            pct(CREST_TOLERANCE, 0).trim_start_matches('+'),
-            m.description,
-            sig(m.particle_steps, 3),
-            sig(m.wall_s, 3)
-        ),
-        None => format!(
-            "No setting tried meets both crest position within {} and run-up within {RUNUP_TOLERANCE} h.",
-            pct(CREST_TOLERANCE, 0).trim_start_matches('+')
-        ),
-    };
+    let recommendation = recommendation(r);
     h.text(
         "tradeoff.recommended",
-        best.map_or("none".to_string(), |m| m.label.clone()),
+        r.recommended
+            .map_or("none".to_string(), |k| r.measured[k].label.clone()),
     );
-    let mut page = String::from("# The speed–accuracy trade\n\n");
+    let mut page = String::from(
+        "# The speed–accuracy trade
+
+",
+    );
     page.push_str(&format!(
-        "**Compared:** each setting runs the run-up case at H/h = 0.41 (error: |R/h − {LAB_RUNUP_041}|, the laboratory point, in h) \
+        "**Compared:** each setting runs the run-up case at H/h = {STUDY_RATIO} (error: |R/h − {}|, the laboratory point, in h) \
          and the channel case (error: |crest position − (x0 + c t)| / (c t) at t = 1 s). Cost: wall time of both runs on this \
          machine (noisy, shared, 2 cores) and particle-steps (all particles × steps: machine-independent). The Pareto \
-         columns mark the settings no other setting beats in both wall time and that error. Everything not named is at \
-         its default (quartic spline, r_e = 3.1 l0, Courant 0.1, PPE tolerance 1e-8, SPEC §3's number-density source).\n\n{}\n{recommendation}\n\n",
+         columns mark the settings no other setting beats in both wall time and that error (docs/method.md §9). Everything not named is at \
+         its default (quartic spline, r_e = 3.1 l0, Courant 0.1, PPE tolerance 1e-8, the number-density source of docs/method.md §3.3).\n\n{}\n{recommendation}\n\n",
+        r.lab_runup,
         t.render()
     ));
+    plot_tradeoff(r, suite)?;
+    page.push_str("![error against cost](speed_accuracy.png)\n");
+    crate::report::write_page(&suite.page("speed_accuracy.md"), &page)?;
+    Ok(PageSummary {
+        file: "speed_accuracy.md",
+        title: "The speed–accuracy trade",
+        lines: vec![recommendation],
+    })
+}
+
+/// `speed_accuracy.png`: both errors against wall time with their fronts.
+fn plot_tradeoff(r: &TradeoffResult, suite: &Suite) -> anyhow::Result<()> {
+    let measured = &r.measured;
     let series = |f: &dyn Fn(&Measured) -> Option<f64>, name: &str| -> Series {
         Series::points(
             name,
@@ -236,17 +300,56 @@ pub fn run(suite: &mut Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> 
         "error",
         &[
             series(&|m| m.runup_error, "run-up error (h)"),
-            front_line(&front_runup, &|m| m.runup_error, "Pareto front, run-up"),
+            front_line(&r.front_runup, &|m| m.runup_error, "Pareto front, run-up"),
             series(&|m| m.crest_error, "crest error / (c t)"),
-            front_line(&front_crest, &|m| m.crest_error, "Pareto front, crest"),
+            front_line(&r.front_crest, &|m| m.crest_error, "Pareto front, crest"),
         ],
         Axes::log_log().with_legend(LegendPosition::UpperRight),
     )?;
-    page.push_str("![error against cost](speed_accuracy.png)\n");
-    crate::report::write_page(&suite.page("speed_accuracy.md"), &page)?;
-    Ok(PageSummary {
-        file: "speed_accuracy.md",
-        title: "The speed–accuracy trade",
-        lines: vec![recommendation],
-    })
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setting(
+        label: &str,
+        wall_s: f64,
+        steps: f64,
+        runup: Option<f64>,
+        crest: Option<f64>,
+    ) -> Measured {
+        Measured {
+            label: label.into(),
+            description: label.into(),
+            wall_s,
+            particle_steps: steps,
+            runup_error: runup,
+            crest_error: crest,
+        }
+    }
+
+    #[test]
+    fn the_cheapest_setting_within_both_tolerances_is_recommended() {
+        let m = [
+            setting("coarse", 1.0, 10.0, Some(0.2), Some(0.005)),
+            setting("fine", 4.0, 40.0, Some(0.05), Some(0.005)),
+            setting("medium", 2.0, 20.0, Some(0.05), Some(0.008)),
+            setting("stopped", 0.5, 5.0, None, Some(0.001)),
+        ];
+        assert_eq!(cheapest_within_tolerances(&m), Some(2));
+        assert_eq!(cheapest_within_tolerances(&m[..1]), None);
+    }
+
+    #[test]
+    fn a_stopped_setting_is_never_on_a_front() {
+        let m = [
+            setting("a", 1.0, 10.0, Some(0.2), Some(0.01)),
+            setting("b", 2.0, 20.0, Some(0.1), Some(0.02)),
+            setting("c", 0.5, 5.0, None, Some(0.03)),
+        ];
+        assert_eq!(front(&m, |m| m.runup_error), vec![0, 1]);
+        assert_eq!(front(&m, |m| m.crest_error), vec![2, 0]);
+    }
 }
