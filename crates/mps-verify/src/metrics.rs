@@ -7,7 +7,8 @@
 //!   [`gci_fine`], [`grid_convergence`]: three-grid convergence studies after
 //!   Roache and Celik et al.;
 //! - [`polyfit`], [`polyval`]: least-squares polynomials;
-//! - [`pareto_front`]: the non-dominated settings of a speed–accuracy study.
+//! - [`pareto_front`]: the non-dominated settings of a speed–accuracy study;
+//! - [`median`], [`power_law_exponent`]: the performance summaries.
 //!
 //! Every function checks its input and returns a [`MetricError`] that says
 //! what was wrong, rather than a `NaN`.
@@ -487,6 +488,47 @@ pub fn polyval(coefficients: &[f64], x: f64) -> f64 {
     coefficients.iter().rev().fold(0.0, |acc, c| acc * x + c)
 }
 
+/// Median of the values (the mean of the two middle ones for an even
+/// count), as in the performance summaries of `reports/performance.md`.
+///
+/// # Errors
+/// Empty input or a non-finite value.
+pub fn median(values: &[f64]) -> Result<f64, MetricError> {
+    if values.is_empty() {
+        return Err(MetricError::Empty { what: "values" });
+    }
+    check_finite("values", values)?;
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Ok(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    })
+}
+
+/// Exponent α of the least-squares power law y ∝ x^α through the points
+/// (the slope of ln y against ln x): Σ (ln x − mean)(ln y − mean) / Σ (ln x − mean)².
+///
+/// # Errors
+/// Fewer than two points, or a non-finite logarithm (x or y not positive).
+pub fn power_law_exponent(points: &[(f64, f64)]) -> Result<f64, MetricError> {
+    let (lx, ly): (Vec<f64>, Vec<f64>) = points.iter().map(|&(x, y)| (x.ln(), y.ln())).unzip();
+    check_pair("ln x", &lx, "ln y", &ly)?;
+    if lx.len() < 2 {
+        return Err(MetricError::TooFewPoints {
+            degree: 1,
+            points: lx.len(),
+        });
+    }
+    let mx = lx.iter().sum::<f64>() / lx.len() as f64;
+    let my = ly.iter().sum::<f64>() / ly.len() as f64;
+    let num: f64 = lx.iter().zip(&ly).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let den: f64 = lx.iter().map(|a| (a - mx).powi(2)).sum();
+    Ok(num / den)
+}
+
 /// Indices of the non-dominated points of (cost, error) pairs, sorted by
 /// increasing cost (ties by error, then index). Lower is better in both: a
 /// point is dominated when another is no worse in both and better in one.
@@ -749,6 +791,24 @@ mod tests {
             polyfit(&[1.0, 1.0, 1.0], &[0.0, 1.0, 2.0], 1),
             Err(MetricError::RankDeficient { degree: 1, rank: 1 })
         ));
+    }
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]).unwrap(), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]).unwrap(), 2.5);
+        assert_eq!(median(&[]), Err(MetricError::Empty { what: "values" }));
+    }
+
+    #[test]
+    fn power_law_exponent_recovers_the_exponent() {
+        let pts: Vec<(f64, f64)> = [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|&x: &f64| (x, 3.0 * x.powf(1.5)))
+            .collect();
+        assert!(close(power_law_exponent(&pts).unwrap(), 1.5, 1e-12));
+        assert!(power_law_exponent(&pts[..1]).is_err());
+        assert!(power_law_exponent(&[(1.0, 1.0), (2.0, 0.0)]).is_err());
     }
 
     #[test]
