@@ -125,15 +125,17 @@ fn iterations(row: &[String]) -> anyhow::Result<f64> {
         .map_err(|e| anyhow::anyhow!("iterations `{}`: {e}", row[14]))
 }
 
-/// Median of cell `k` over rows.
-fn med(rows: &[Vec<String>], k: usize) -> anyhow::Result<f64> {
-    let v = rows
-        .iter()
-        .map(|r| num(r, k))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    Ok(median(&v)?)
+/// Cell `k` of every row as numbers.
+fn column(rows: &[Vec<String>], k: usize) -> anyhow::Result<Vec<f64>> {
+    rows.iter().map(|r| num(r, k)).collect()
 }
 
+/// Median of cell `k` over rows.
+fn med(rows: &[Vec<String>], k: usize) -> anyhow::Result<f64> {
+    Ok(median(&column(rows, k)?)?)
+}
+
+/// Smallest and largest value.
 fn min_max(v: &[f64]) -> (f64, f64) {
     (
         v.iter().copied().fold(f64::INFINITY, f64::min),
@@ -158,8 +160,26 @@ struct Median {
     iterations: f64,
 }
 
+/// Rows of profile_step tables by (preconditioner, size index, threads).
+type Runs = BTreeMap<(String, usize, usize), Vec<Vec<String>>>;
+/// Medians by (preconditioner, size index, threads).
+type Medians = BTreeMap<(String, usize, usize), Median>;
+
 fn scaling(files: &[PathBuf], csv: Option<&Path>) -> anyhow::Result<()> {
-    let mut runs: BTreeMap<(String, usize, usize), Vec<Vec<String>>> = BTreeMap::new();
+    let runs = read_runs(files)?;
+    let meds = scaling_table(&runs)?;
+    println!();
+    scaling_fits(&meds)?;
+    speed_ups(&meds);
+    if let Some(csv) = csv {
+        write_medians(&meds, csv)?;
+    }
+    Ok(())
+}
+
+/// The table rows of every file, under the preconditioner its solver line names.
+fn read_runs(files: &[PathBuf]) -> anyhow::Result<Runs> {
+    let mut runs = Runs::new();
     for f in files {
         let mut pre = None;
         for line in std::fs::read_to_string(f)?.lines() {
@@ -176,14 +196,16 @@ fn scaling(files: &[PathBuf], csv: Option<&Path>) -> anyhow::Result<()> {
             }
         }
     }
+    Ok(runs)
+}
+
+/// Prints the table of medians and returns them.
+fn scaling_table(runs: &Runs) -> anyhow::Result<Medians> {
     println!("| preconditioner | size | threads | particles | unknowns | ms/step, median [range] | µs/particle-step | PPE solve % | AMG setup % | iterations/solve | other load [range] | runs |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let mut meds: BTreeMap<(String, usize, usize), Median> = BTreeMap::new();
-    for ((pre, size, threads), rs) in &runs {
-        let ms = rs
-            .iter()
-            .map(|r| num(r, 5))
-            .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut meds = Medians::new();
+    for ((pre, size, threads), rs) in runs {
+        let ms = column(rs, 5)?;
         let n = num(&rs[0], 2)?;
         let m = median(&ms)?;
         let it = median(
@@ -191,10 +213,7 @@ fn scaling(files: &[PathBuf], csv: Option<&Path>) -> anyhow::Result<()> {
                 .map(|r| iterations(r))
                 .collect::<anyhow::Result<Vec<_>>>()?,
         )?;
-        let load = rs
-            .iter()
-            .map(|r| num(r, 15))
-            .collect::<anyhow::Result<Vec<_>>>()?;
+        let load = column(rs, 15)?;
         let setup = if rs[0].len() > 16 { med(rs, 16)? } else { 0.0 };
         let solve = med(rs, 11)?;
         let ((ms_lo, ms_hi), (load_lo, load_hi)) = (min_max(&ms), min_max(&load));
@@ -218,7 +237,12 @@ fn scaling(files: &[PathBuf], csv: Option<&Path>) -> anyhow::Result<()> {
             },
         );
     }
-    println!();
+    Ok(meds)
+}
+
+/// Prints the N^α fits of time per step and iterations over the sizes
+/// above 2k on 1 thread, and the local slopes.
+fn scaling_fits(meds: &Medians) -> anyhow::Result<()> {
     let pres: Vec<String> = {
         let mut p: Vec<String> = meds.keys().map(|k| k.0.clone()).collect();
         p.dedup();
@@ -254,6 +278,11 @@ fn scaling(files: &[PathBuf], csv: Option<&Path>) -> anyhow::Result<()> {
             );
         }
     }
+    Ok(())
+}
+
+/// Prints the 2-thread speed-ups.
+fn speed_ups(meds: &Medians) {
     // Sizes by name, as the table of speed-ups always listed them.
     let mut by_name: Vec<(&(String, usize, usize), &Median)> = meds.iter().collect();
     by_name.sort_by(|a, b| (&a.0 .0, ORDER[a.0 .1], a.0 .2).cmp(&(&b.0 .0, ORDER[b.0 .1], b.0 .2)));
@@ -266,25 +295,27 @@ fn scaling(files: &[PathBuf], csv: Option<&Path>) -> anyhow::Result<()> {
             );
         }
     }
-    if let Some(csv) = csv {
-        let mut rows: Vec<(&(String, usize, usize), &Median)> =
-            meds.iter().filter(|(k, _)| k.2 == 1 && k.1 != 0).collect();
-        rows.sort_by(|a, b| {
-            a.0 .0
-                .cmp(&b.0 .0)
-                .then(a.1.particles.total_cmp(&b.1.particles))
-        });
-        let mut out = String::from("series,particles,ms_per_step,iterations\n");
-        for ((pre, ..), q) in rows {
-            out.push_str(&format!(
-                "{pre},{},{},{}\n",
-                q.particles,
-                fmt_g(q.ms, 6),
-                fmt_g(q.iterations, 4)
-            ));
-        }
-        std::fs::write(csv, out)?;
+}
+
+/// Writes the 1-thread medians above 2k for `plot`.
+fn write_medians(meds: &Medians, csv: &Path) -> anyhow::Result<()> {
+    let mut rows: Vec<(&(String, usize, usize), &Median)> =
+        meds.iter().filter(|(k, _)| k.2 == 1 && k.1 != 0).collect();
+    rows.sort_by(|a, b| {
+        a.0 .0
+            .cmp(&b.0 .0)
+            .then(a.1.particles.total_cmp(&b.1.particles))
+    });
+    let mut out = String::from("series,particles,ms_per_step,iterations\n");
+    for ((pre, ..), q) in rows {
+        out.push_str(&format!(
+            "{pre},{},{},{}\n",
+            q.particles,
+            fmt_g(q.ms, 6),
+            fmt_g(q.iterations, 4)
+        ));
     }
+    std::fs::write(csv, out)?;
     Ok(())
 }
 
@@ -493,10 +524,7 @@ fn profile_summary(files: &[PathBuf], max_other_load: f64) -> anyhow::Result<()>
             let Some(rs) = rows.get(&(si, t)) else {
                 continue;
             };
-            let ms = rs
-                .iter()
-                .map(|r| num(r, 5))
-                .collect::<anyhow::Result<Vec<_>>>()?;
+            let ms = column(rs, 5)?;
             let (lo, hi) = min_max(&ms);
             let it = iterations(&rs[0])?;
             let unknowns = num(&rs[0], 4)?;

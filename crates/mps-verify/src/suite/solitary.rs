@@ -312,8 +312,42 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
         sig(r.spacing, 3),
         sig(w.depth / r.spacing, 3),
     ));
+    let summary_lines = crest_headlines(&r.runs, h);
+    page.push_str("## Crest against theory\n\n");
+    page.push_str(&crest_table(&r.runs));
+    page.push_str(&format!(
+        "\nThe crest position at one instant jumps by up to a spacing as the ragged surface changes which column is \
+         highest; the celerity fitted by least squares to the crest track x(t) over {FIT_WINDOW:?} s (every sampled step) is \
+         the steadier measure:\n\n{}\n",
+        celerity_table(&r.runs)
+    ));
+    page.push_str("\n## Free-surface profiles\n\nDots: tops of the lattice columns of the simulated fluid (η above still water); lines: the theoretical solitary wave at x0 + c t with height H.\n\n");
+    for run in r.runs.iter().take(2).filter(|run| !run.profiles.is_empty()) {
+        let file = format!("solitary_profiles_{}.png", run.label);
+        plot_profiles(run, &suite.page(&file))?;
+        page.push_str(&format!("![profiles, {}]({file})\n\n", run.title));
+    }
+    page.push_str("## Pressure field at t = 0.81 s\n\nParticles coloured by pressure (fluid and wall particles). docs/method.md §7.2 expects, with eddy viscosity, pressure rising smoothly in layers from the surface to the bottom with a high-pressure zone under the crest, and a noisy field without it.\n\n");
+    page.push_str(&pressure_section(r, suite));
+    page.push_str("## The initial velocity (docs/method.md §6)\n\nThe paper's u = (η/h) sqrt(g h) is larger than the mass-consistent u = c η/(h + η) by sqrt(1 + H/h) at the crest (");
+    page.push_str(&pct((1.0 + w.height / w.depth).sqrt() - 1.0, 0));
+    page.push_str(" here). The rows of the table above with \"mass-consistent velocity\" show what the choice changes for the crest.\n\n");
+    page.push_str(&format!(
+        "Data: theory only (docs/method.md §6). Runs: `{}` (CSV, summary.json per run).\n",
+        r.runs_dir
+    ));
+    crate::report::write_page(&suite.page("solitary.md"), &page)?;
+    Ok(PageSummary {
+        file: "solitary.md",
+        title: "Solitary wave in a channel (docs/method.md §7.2)",
+        lines: summary_lines,
+    })
+}
+
+/// Adds each run's crest headlines; returns its index line.
+fn crest_headlines(runs: &[ChannelRun], h: &mut Headlines) -> Vec<String> {
     let mut summary_lines = Vec::new();
-    for run in &r.runs {
+    for run in runs {
         let Some(f) = &run.figures else { continue };
         let c = run.wave.celerity;
         h.num(
@@ -338,15 +372,39 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
             pct(f.height_error, 1)
         ));
     }
-    page.push_str("## Crest against theory\n\n");
-    page.push_str(&crest_table(&r.runs));
+    summary_lines
+}
+
+/// The pressure pictures and their roughness (Markdown); a snapshot that
+/// failed, or a picture that could not be drawn, is said so.
+fn pressure_section(r: &SolitaryResult, suite: &Suite) -> String {
+    let mut page = String::new();
+    for (run, snap) in r.runs.iter().zip(&r.pressure) {
+        let file = format!("solitary_pressure_{}.png", run.label);
+        let drawn = snap
+            .as_ref()
+            .map_err(|e| anyhow::anyhow!("{e}"))
+            .and_then(|s| plot_pressure(s, &suite.page(&file), run.title).map(|()| s.roughness));
+        match drawn {
+            Ok(noise) => page.push_str(&format!(
+                "![pressure, {}]({file})\n\nRoughness of the pressure field ({}): RMS difference between each fluid particle's pressure and the mean of its neighbours, {} Pa ({} of ρ g h).\n\n",
+                run.title, run.title, sig(noise, 3), pct(noise / (1000.0 * 9.81 * r.wave.depth), 1)
+            )),
+            Err(e) => page.push_str(&format!("Pressure field of {} not drawn: {e}\n\n", run.title)),
+        }
+    }
+    page
+}
+
+/// The fitted celerities against theory (Markdown).
+fn celerity_table(runs: &[ChannelRun]) -> String {
     let mut ct = Table::new(&[
         "run",
         "fitted celerity (m/s)",
         "theory sqrt(g (h + H)) (m/s)",
         "error",
     ]);
-    for run in &r.runs {
+    for run in runs {
         if let Some(f) = &run.figures {
             let c = run.wave.celerity;
             ct.row(&[
@@ -357,46 +415,7 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
             ]);
         }
     }
-    page.push_str(&format!(
-        "\nThe crest position at one instant jumps by up to a spacing as the ragged surface changes which column is \
-         highest; the celerity fitted by least squares to the crest track x(t) over {FIT_WINDOW:?} s (every sampled step) is \
-         the steadier measure:\n\n{}\n",
-        ct.render()
-    ));
-    page.push_str("\n## Free-surface profiles\n\nDots: tops of the lattice columns of the simulated fluid (η above still water); lines: the theoretical solitary wave at x0 + c t with height H.\n\n");
-    for run in r.runs.iter().take(2).filter(|run| !run.profiles.is_empty()) {
-        let file = format!("solitary_profiles_{}.png", run.label);
-        plot_profiles(run, &suite.page(&file))?;
-        page.push_str(&format!("![profiles, {}]({file})\n\n", run.title));
-    }
-    page.push_str("## Pressure field at t = 0.81 s\n\nParticles coloured by pressure (fluid and wall particles). docs/method.md §7.2 expects, with eddy viscosity, pressure rising smoothly in layers from the surface to the bottom with a high-pressure zone under the crest, and a noisy field without it.\n\n");
-    for (run, snap) in r.runs.iter().zip(&r.pressure) {
-        let file = format!("solitary_pressure_{}.png", run.label);
-        let drawn = snap
-            .as_ref()
-            .map_err(|e| anyhow::anyhow!("{e}"))
-            .and_then(|s| plot_pressure(s, &suite.page(&file), run.title).map(|()| s.roughness));
-        match drawn {
-            Ok(noise) => page.push_str(&format!(
-                "![pressure, {}]({file})\n\nRoughness of the pressure field ({}): RMS difference between each fluid particle's pressure and the mean of its neighbours, {} Pa ({} of ρ g h).\n\n",
-                run.title, run.title, sig(noise, 3), pct(noise / (1000.0 * 9.81 * w.depth), 1)
-            )),
-            Err(e) => page.push_str(&format!("Pressure field of {} not drawn: {e}\n\n", run.title)),
-        }
-    }
-    page.push_str("## The initial velocity (docs/method.md §6)\n\nThe paper's u = (η/h) sqrt(g h) is larger than the mass-consistent u = c η/(h + η) by sqrt(1 + H/h) at the crest (");
-    page.push_str(&pct((1.0 + w.height / w.depth).sqrt() - 1.0, 0));
-    page.push_str(" here). The rows of the table above with \"mass-consistent velocity\" show what the choice changes for the crest.\n\n");
-    page.push_str(&format!(
-        "Data: theory only (docs/method.md §6). Runs: `{}` (CSV, summary.json per run).\n",
-        r.runs_dir
-    ));
-    crate::report::write_page(&suite.page("solitary.md"), &page)?;
-    Ok(PageSummary {
-        file: "solitary.md",
-        title: "Solitary wave in a channel (docs/method.md §7.2)",
-        lines: summary_lines,
-    })
+    ct.render()
 }
 
 /// The crest table: every sampled time of every run against theory.
