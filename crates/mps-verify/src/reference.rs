@@ -189,7 +189,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn embedded_data_has_the_spec_counts_and_attribution() {
+    fn embedded_data_has_21_points_16_in_range_and_its_attribution() {
         let data = RunupData::embedded();
         assert_eq!(data.points.len(), 21);
         assert_eq!(data.in_range(0.29, 0.61).len(), 16);

@@ -46,6 +46,8 @@ pub const SOLVER_VARIANTS: [(&str, &str, &str); 2] = [
 pub struct RunupResult {
     /// Particle spacing of the sweep, m.
     pub spacing: f64,
+    /// Still-water depth h of the run-up scene, m.
+    pub depth: f64,
     /// (H/h, R/h) of every completed run of the sweep.
     pub grid: Vec<(f64, f64)>,
     /// "H/h = …: reason" of every run that gave no run-up.
@@ -125,12 +127,17 @@ pub fn max_runup(o: &Outcome) -> anyhow::Result<f64> {
         .context("no run-up maximum")
 }
 
+/// Still-water depth h of the run-up scene, m.
+pub fn depth() -> anyhow::Result<f64> {
+    Ok(Scene::from_toml_str_with(scenes::RUNUP, &[], None)?
+        .fluid
+        .depth)
+}
+
 /// Overrides of a run-up run at H/h = `ratio` and spacing `spacing`; the
 /// depth h is the run-up scene's.
 pub fn overrides(ratio: f64, spacing: f64) -> anyhow::Result<Vec<String>> {
-    let depth = Scene::from_toml_str_with(scenes::RUNUP, &[], None)?
-        .fluid
-        .depth;
+    let depth = depth()?;
     Ok(vec![
         format!("fluid.initial.height={}", ratio * depth),
         format!("numerics.particle_spacing={spacing}"),
@@ -194,6 +201,7 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<RunupResult> {
     let ensemble = ensemble(suite, &grid, &data)?;
     Ok(RunupResult {
         spacing,
+        depth: depth()?,
         grid,
         failures,
         wall_s,
@@ -257,7 +265,7 @@ fn variant_rmse(
 /// Writes `runup.md` and `runup.png`; adds the headlines.
 pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
     let data = RunupData::embedded();
-    let mut page = intro(r.spacing, &data);
+    let mut page = intro(r.spacing, r.depth, &data);
     let mut lines = Vec::new();
     if !r.failures.is_empty() {
         page.push_str(&format!(
@@ -327,7 +335,7 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
 }
 
 /// Title, what is compared and the settings.
-fn intro(spacing: f64, data: &RunupData) -> String {
+fn intro(spacing: f64, depth: f64, data: &RunupData) -> String {
     let mut page =
         String::from("# Solitary-wave run-up on a vertical wall (docs/method.md §7.3)\n\n");
     page.push_str(&format!(
@@ -337,7 +345,7 @@ fn intro(spacing: f64, data: &RunupData) -> String {
          (grid gaps ≤ {MAX_GAP}, never extrapolated); RMSE of R/h in units of h and relative RMSE in %. \
          The paper reports 3.7 % (MPS) and 1 % (SPH, Monaghan & Kos 1999); the data's own scatter floor \
          (best cubic through the 16 points) is {SCATTER_FLOOR} h (docs/method.md §7.3, §9).\n\n\
-         **Settings:** tank 3 m, h = 0.5 m, crest starting at x0 = 1.0 m, inviscid, paper's initial velocity, spacing {} m \
+         **Settings:** tank 3 m, h = {depth} m, crest starting at x0 = 1.0 m, inviscid, paper's initial velocity, spacing {} m \
          (h/l0 = {}), quartic spline r_e = 3.1 l0, the number-density PPE source (docs/method.md §3.3), Courant 0.1. \
          Note the 3 m tank of docs/method.md §7.3 is \
          shorter than a whole solitary wave (the wave is truncated at both walls, see the scene file), which the laboratory \
@@ -346,7 +354,7 @@ fn intro(spacing: f64, data: &RunupData) -> String {
         RANGE.0,
         RANGE.1,
         sig(spacing, 3),
-        sig(0.5 / spacing, 3)
+        sig(depth / spacing, 3)
     ));
     page
 }
@@ -443,6 +451,7 @@ mod tests {
     fn round_off_spread_is_found_by_ratio() {
         let r = RunupResult {
             spacing: 0.05,
+            depth: 0.5,
             grid: vec![],
             failures: vec![],
             wall_s: 0.0,
@@ -483,10 +492,7 @@ mod tests {
 
     #[test]
     fn overrides_scale_the_height_by_the_scene_depth() {
-        let depth = Scene::from_toml_str_with(scenes::RUNUP, &[], None)
-            .unwrap()
-            .fluid
-            .depth;
+        let depth = depth().unwrap();
         let ov = overrides(0.4, 0.05).unwrap();
         assert_eq!(ov[0], format!("fluid.initial.height={}", 0.4 * depth));
         assert_eq!(ov[1], "numerics.particle_spacing=0.05");
