@@ -264,7 +264,7 @@ mod tests {
         let err = RunupData::parse("# only\nH_over_h,R_over_h\n", "t.csv").unwrap_err();
         assert!(matches!(err, ReferenceError::Empty { .. }), "{err}");
 
-        let err = RunupData::load("/nonexistent/runup.csv").unwrap_err();
-        assert!(err.to_string().contains("/nonexistent/runup.csv"), "{err}");
+        let err = RunupData::load("no-such-dir/runup.csv").unwrap_err();
+        assert!(err.to_string().contains("no-such-dir/runup.csv"), "{err}");
     }
 }

@@ -369,3 +369,32 @@ fn write_index(
     crate::report::write_page(&suite.page("index.md"), &s)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_inside_the_workspace_are_printed_relative_to_it() {
+        let root = workspace_root();
+        assert_eq!(
+            workspace_relative(&root.join("target/verify-runs/quick")),
+            "target/verify-runs/quick"
+        );
+        // A path that does not resolve under the root is printed as given.
+        assert_eq!(
+            workspace_relative(Path::new("no-such-dir/runs")),
+            "no-such-dir/runs"
+        );
+    }
+
+    #[test]
+    fn headlines_round_and_render_in_order() {
+        let mut h = Headlines::default();
+        h.num("a", 0.123456, 3);
+        h.text("b", "stopped");
+        assert_eq!(h.get("a"), Some(0.123));
+        assert_eq!(h.get("b"), None);
+        assert_eq!(h.render(), "a: 0.123\nb: stopped\n");
+    }
+}
