@@ -235,6 +235,12 @@ pub fn workspace_relative(path: &Path) -> String {
     }
 }
 
+/// `text` with every absolute path into the workspace written relative to
+/// its root (run errors name their output folder).
+pub fn without_workspace_root(text: &str) -> String {
+    text.replace(&format!("{}/", workspace_root().display()), "")
+}
+
 /// Reads named numeric columns of a CSV written by the runs (`#` comments).
 pub fn read_columns(path: &Path, names: &[&str]) -> anyhow::Result<Vec<Vec<f64>>> {
     let mut rdr = csv::ReaderBuilder::new()
@@ -385,6 +391,19 @@ mod tests {
         assert_eq!(
             workspace_relative(Path::new("no-such-dir/runs")),
             "no-such-dir/runs"
+        );
+    }
+
+    #[test]
+    fn messages_name_workspace_paths_relative_to_the_root() {
+        let msg = format!(
+            "outputs up to then are in {}; see {}/x",
+            workspace_root().join("target/runs/a").display(),
+            workspace_root().display()
+        );
+        assert_eq!(
+            without_workspace_root(&msg),
+            "outputs up to then are in target/runs/a; see x"
         );
     }
 

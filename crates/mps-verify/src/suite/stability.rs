@@ -152,7 +152,7 @@ pub fn cases(suite: &Suite) -> anyhow::Result<Vec<Case>> {
 pub struct CaseResult {
     /// What the case is.
     pub name: String,
-    /// Why the run stopped, if it did.
+    /// Why the run stopped, if it did (paths relative to the workspace).
     pub stopped: Option<String>,
     /// Its energy figures, if `global.csv` could be read.
     pub energy: Option<Energy>,
@@ -185,7 +185,7 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<StabilityResult> {
         let o = suite.run(&c.label, c.base, &c.overrides)?;
         out.push(CaseResult {
             name: c.name,
-            stopped: o.error.clone(),
+            stopped: o.error.as_deref().map(super::without_workspace_root),
             energy: energy(&o).ok(),
             non_finite: has_non_finite(&o),
             wall_contacts: o.summary.as_ref().map(|s| s.global.wall_contacts_total),
