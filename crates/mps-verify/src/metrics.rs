@@ -2,11 +2,13 @@
 //!
 //! - [`rmse`], [`relative_rmse`]: model against reference, point by point;
 //! - [`interpolate_linear`]: evaluates a model between runs, never
-//!   extrapolating and never across a gap wider than allowed (`SPEC.md` §5.2);
+//!   extrapolating and never across a gap wider than allowed (`docs/method.md` §9);
 //! - [`observed_order`], [`observed_order_general`], [`richardson_extrapolate`],
-//!   [`gci_fine`]: three-grid convergence studies after Roache and Celik et al.;
+//!   [`gci_fine`], [`grid_convergence`]: three-grid convergence studies after
+//!   Roache and Celik et al.;
 //! - [`polyfit`], [`polyval`]: least-squares polynomials;
-//! - [`pareto_front`]: the non-dominated settings of a speed–accuracy study.
+//! - [`pareto_front`]: the non-dominated settings of a speed–accuracy study;
+//! - [`median`], [`power_law_exponent`]: the performance summaries.
 //!
 //! Every function checks its input and returns a [`MetricError`] that says
 //! what was wrong, rather than a `NaN`.
@@ -122,6 +124,16 @@ pub enum MetricError {
         /// f_medium − f_fine.
         fine_diff: f64,
     },
+    /// The differences grow under refinement (observed order p ≤ 0), so
+    /// there is no Richardson estimate and no GCI.
+    #[error(
+        "diverging: the difference between the two finer grids is the larger (formal p = {})",
+        crate::report::sig(*.order, 3)
+    )]
+    Diverging {
+        /// The formal observed order, ≤ 0.
+        order: f64,
+    },
     /// No order in [−[`MAX_OBSERVED_ORDER`], [`MAX_OBSERVED_ORDER`]] fits.
     #[error(
         "no observed order in [-{max}, {max}] fits (f_coarse - f_medium) / (f_medium - f_fine) \
@@ -230,7 +242,7 @@ pub fn relative_rmse(model: &[f64], reference: &[f64]) -> Result<f64, MetricErro
 ///
 /// Exact at the nodes. Refuses to extrapolate (x outside [x_0, x_{N−1}]) and
 /// to interpolate across an interval wider than `max_gap` (units of x; pass
-/// `f64::INFINITY` for no limit). `SPEC.md` §5.2 uses `max_gap = 0.05` in
+/// `f64::INFINITY` for no limit). The run-up page (`docs/method.md` §9) uses `max_gap = 0.05` in
 /// H/h. A relative tolerance of 1e-9 on the gap absorbs rounding in the node
 /// positions, so runs at H/h = 0.40 and 0.45 count as 0.05 apart.
 ///
@@ -403,6 +415,42 @@ pub fn gci_fine(medium: f64, fine: f64, ratio: f64, order: f64, safety_factor: f
     safety_factor * ((fine - medium) / fine).abs() / (ratio.powf(order) - 1.0)
 }
 
+/// A three-grid convergence study: observed order, Richardson estimate and
+/// the fine grid's GCI (docs/method.md §9).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridConvergence {
+    /// Observed order p (> 0).
+    pub order: f64,
+    /// Richardson estimate of the grid-independent value.
+    pub extrapolated: f64,
+    /// GCI of the finest grid with [`GCI_SAFETY_FACTOR_THREE_GRIDS`], a fraction.
+    pub gci: f64,
+}
+
+/// [`observed_order`], [`richardson_extrapolate`] and [`gci_fine`] of
+/// three values (coarse, medium, fine) on a constant refinement ratio.
+///
+/// # Errors
+/// As [`observed_order`], and [`MetricError::Diverging`] when p ≤ 0 (the
+/// differences grow under refinement: no extrapolation, no GCI).
+pub fn grid_convergence(values: &[f64; 3], ratio: f64) -> Result<GridConvergence, MetricError> {
+    let order = observed_order(values[0], values[1], values[2], ratio)?;
+    if order <= 0.0 {
+        return Err(MetricError::Diverging { order });
+    }
+    Ok(GridConvergence {
+        order,
+        extrapolated: richardson_extrapolate(values[1], values[2], ratio, order),
+        gci: gci_fine(
+            values[1],
+            values[2],
+            ratio,
+            order,
+            GCI_SAFETY_FACTOR_THREE_GRIDS,
+        ),
+    })
+}
+
 /// Least-squares polynomial of the given degree through (`xs`, `ys`),
 /// coefficients in ascending powers: y ≈ c_0 + c_1 x + … + c_d x^d,
 /// minimising Σ_k (y_k − p(x_k))². Solved by SVD of the Vandermonde matrix.
@@ -438,6 +486,47 @@ pub fn polyfit(xs: &[f64], ys: &[f64], degree: usize) -> Result<Vec<f64>, Metric
 /// by [`polyfit`]) by Horner's rule; 0 for no coefficients.
 pub fn polyval(coefficients: &[f64], x: f64) -> f64 {
     coefficients.iter().rev().fold(0.0, |acc, c| acc * x + c)
+}
+
+/// Median of the values (the mean of the two middle ones for an even
+/// count), as in the performance summaries of `reports/performance.md`.
+///
+/// # Errors
+/// Empty input or a non-finite value.
+pub fn median(values: &[f64]) -> Result<f64, MetricError> {
+    if values.is_empty() {
+        return Err(MetricError::Empty { what: "values" });
+    }
+    check_finite("values", values)?;
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Ok(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    })
+}
+
+/// Exponent α of the least-squares power law y ∝ x^α through the points
+/// (the slope of ln y against ln x): Σ (ln x − mean)(ln y − mean) / Σ (ln x − mean)².
+///
+/// # Errors
+/// Fewer than two points, or a non-finite logarithm (x or y not positive).
+pub fn power_law_exponent(points: &[(f64, f64)]) -> Result<f64, MetricError> {
+    let (lx, ly): (Vec<f64>, Vec<f64>) = points.iter().map(|&(x, y)| (x.ln(), y.ln())).unzip();
+    check_pair("ln x", &lx, "ln y", &ly)?;
+    if lx.len() < 2 {
+        return Err(MetricError::TooFewPoints {
+            degree: 1,
+            points: lx.len(),
+        });
+    }
+    let mx = lx.iter().sum::<f64>() / lx.len() as f64;
+    let my = ly.iter().sum::<f64>() / ly.len() as f64;
+    let num: f64 = lx.iter().zip(&ly).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let den: f64 = lx.iter().map(|a| (a - mx).powi(2)).sum();
+    Ok(num / den)
 }
 
 /// Indices of the non-dominated points of (cost, error) pairs, sorted by
@@ -652,6 +741,30 @@ mod tests {
     }
 
     #[test]
+    fn grid_convergence_of_second_order_data_gives_p_2_and_the_limit() {
+        // f(h) = 1 + h², h = 4, 2, 1.
+        let g = grid_convergence(&[17.0, 5.0, 2.0], 2.0).unwrap();
+        assert!(close(g.order, 2.0, 1e-12));
+        assert!(close(g.extrapolated, 1.0, 1e-12));
+        assert!(close(g.gci, 1.25 * 1.5 / 3.0, 1e-12), "{g:?}");
+    }
+
+    #[test]
+    fn growing_differences_are_diverging_and_sign_changes_oscillatory() {
+        // The quick profile's run-up values at 0.05, 0.035, 0.025 m.
+        let e = grid_convergence(&[0.8903, 0.8942, 0.9732], 0.05 / 0.035).unwrap_err();
+        assert!(
+            matches!(e, MetricError::Diverging { order } if order < 0.0),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with("diverging"), "{e}");
+        assert!(matches!(
+            grid_convergence(&[1.0, 0.9, 0.95], 2.0),
+            Err(MetricError::Oscillatory { .. })
+        ));
+    }
+
+    #[test]
     fn polyfit_recovers_a_cubic_and_a_known_line() {
         let c_true = [1.0, -2.0, 0.5, 3.0];
         let xs: Vec<f64> = (0..7).map(|i| -1.0 + 0.4 * i as f64).collect();
@@ -681,6 +794,24 @@ mod tests {
     }
 
     #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]).unwrap(), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]).unwrap(), 2.5);
+        assert_eq!(median(&[]), Err(MetricError::Empty { what: "values" }));
+    }
+
+    #[test]
+    fn power_law_exponent_recovers_the_exponent() {
+        let pts: Vec<(f64, f64)> = [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|&x: &f64| (x, 3.0 * x.powf(1.5)))
+            .collect();
+        assert!(close(power_law_exponent(&pts).unwrap(), 1.5, 1e-12));
+        assert!(power_law_exponent(&pts[..1]).is_err());
+        assert!(power_law_exponent(&[(1.0, 1.0), (2.0, 0.0)]).is_err());
+    }
+
+    #[test]
     fn polyval_uses_ascending_coefficients() {
         assert_eq!(polyval(&[1.0, 2.0, 3.0], 2.0), 17.0);
         assert_eq!(polyval(&[], 2.0), 0.0);
@@ -702,7 +833,7 @@ mod tests {
         assert!(pareto_front(&[]).is_empty());
     }
 
-    /// SPEC §5.2: the best least-squares cubic through the 16 laboratory
+    /// docs/method.md §7.3: the best least-squares cubic through the 16 laboratory
     /// points with 0.29 <= H/h <= 0.61 has an RMSE of about 0.041 h.
     #[test]
     fn cubic_through_laboratory_runup_has_rmse_about_0_041() {
