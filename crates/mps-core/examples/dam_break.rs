@@ -20,6 +20,7 @@
 //! run ended (a step error is printed, not hidden).
 
 mod support;
+use clap::{Parser, ValueEnum};
 use mps_core::geometry::{dummy_layers_for, Tank};
 use mps_core::ppe::Preconditioner;
 use mps_core::{
@@ -132,34 +133,44 @@ fn run(l0: f64, dt: f64, end: f64, pre: Preconditioner, threads: usize) -> Row {
     })
 }
 
+/// The preconditioners of `--preconditioner`.
+#[derive(Clone, Copy, ValueEnum)]
+enum PreconditionerArg {
+    /// Jacobi (diagonal).
+    Jacobi,
+    /// Smoothed-aggregation multigrid.
+    Amg,
+    /// Both, one after the other.
+    Both,
+}
+
+/// Times the dam break (see the module docs).
+#[derive(Parser)]
+struct Args {
+    /// Particle spacings l0, m.
+    #[arg(long, value_delimiter = ',', default_value = "0.025,0.0125,0.005")]
+    spacings: Vec<f64>,
+    /// CG preconditioner.
+    #[arg(long, value_enum, default_value = "both")]
+    preconditioner: PreconditionerArg,
+    /// Threads.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// End time, s.
+    #[arg(long, default_value_t = 0.3)]
+    end: f64,
+}
+
 fn main() {
-    let mut spacings = vec![0.025, 0.0125, 0.005];
-    let mut pres = vec![Preconditioner::Jacobi, Preconditioner::SmoothedAggregation];
-    let mut threads = 1;
-    let mut end = 0.3;
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let v = args.next().unwrap_or_else(|| panic!("{a} needs a value"));
-        match a.as_str() {
-            "--spacings" => {
-                spacings = v
-                    .split(',')
-                    .map(|s| s.trim().parse().expect("--spacings a,b,c"))
-                    .collect()
-            }
-            "--preconditioner" => {
-                pres = match v.as_str() {
-                    "jacobi" => vec![Preconditioner::Jacobi],
-                    "amg" => vec![Preconditioner::SmoothedAggregation],
-                    "both" => pres,
-                    _ => panic!("--preconditioner jacobi|amg|both"),
-                }
-            }
-            "--threads" => threads = v.parse().expect("--threads N"),
-            "--end" => end = v.parse().expect("--end SECONDS"),
-            _ => panic!("unknown option {a}"),
+    let args = Args::parse();
+    let (spacings, threads, end) = (args.spacings, args.threads, args.end);
+    let pres = match args.preconditioner {
+        PreconditionerArg::Jacobi => vec![Preconditioner::Jacobi],
+        PreconditionerArg::Amg => vec![Preconditioner::SmoothedAggregation],
+        PreconditionerArg::Both => {
+            vec![Preconditioner::Jacobi, Preconditioner::SmoothedAggregation]
         }
-    }
+    };
     println!("dam break, {threads} thread(s), end time {end} s");
     println!(
         "| spacing m | Δt ms | preconditioner | particles | fluid | steps | µs/particle-step | \

@@ -25,6 +25,7 @@
 //! Sizes: 2k, 10k, 50k, 100k, 200k, 500k, 1m.
 
 mod support;
+use clap::{Parser, ValueEnum};
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::ppe::{Preconditioner, Projection};
 use mps_core::{Kind, LinearSolver, Simulation, SolverConfig, SourceTerm, StageTimes};
@@ -184,52 +185,81 @@ fn slope(points: &[(f64, f64)]) -> f64 {
     sxy / sxx
 }
 
-fn list<T: std::str::FromStr>(s: &str) -> Vec<T> {
-    s.split(',')
-        .map(|v| v.trim().parse().ok().expect("comma-separated list"))
-        .collect()
+/// The linear solver of `--solver`.
+#[derive(Clone, Copy, ValueEnum)]
+enum SolverArg {
+    /// Preconditioned conjugate gradient.
+    Pcg,
+    /// faer's sparse Cholesky.
+    Cholesky,
+}
+
+/// The preconditioner of `--preconditioner`.
+#[derive(Clone, Copy, ValueEnum)]
+enum PreconditionerArg {
+    /// Jacobi (diagonal).
+    Jacobi,
+    /// Smoothed-aggregation multigrid.
+    #[value(alias = "smoothed_aggregation")]
+    Amg,
+}
+
+/// The projection of `--projection`.
+#[derive(Clone, Copy, ValueEnum)]
+enum ProjectionArg {
+    /// The approximate projection with the mixed source.
+    #[value(alias = "approximate")]
+    Mixed,
+    /// The exact projection with the mixed source.
+    Exact,
+}
+
+/// Profiles the time step on still-water tanks (see the module docs).
+#[derive(Parser)]
+struct Args {
+    /// Tank sizes: 2k, 10k, 50k, 100k, 200k, 500k, 1m.
+    #[arg(long, value_delimiter = ',', default_value = "2k,10k,50k")]
+    sizes: Vec<String>,
+    /// Thread counts.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    threads: Vec<usize>,
+    /// Measured steps.
+    #[arg(long, default_value_t = 200)]
+    steps: usize,
+    /// Steps run before measuring.
+    #[arg(long, default_value_t = 20)]
+    settle: usize,
+    /// Linear solver.
+    #[arg(long, value_enum, default_value = "pcg")]
+    solver: SolverArg,
+    /// CG preconditioner.
+    #[arg(long, value_enum, default_value = "amg")]
+    preconditioner: PreconditionerArg,
+    /// CG relative tolerance (default: the solver's).
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Projection (default: the solver's, number-density source).
+    #[arg(long, value_enum)]
+    projection: Option<ProjectionArg>,
 }
 
 fn main() {
-    let mut sizes: Vec<String> = vec!["2k".into(), "10k".into(), "50k".into()];
-    let mut threads: Vec<usize> = vec![1, 2];
+    let args = Args::parse();
+    let (sizes, threads) = (args.sizes, args.threads);
     let mut pr = Protocol {
-        settle: 20,
-        steps: 200,
+        settle: args.settle,
+        steps: args.steps,
         solver: LinearSolver::default(),
-        projection: None,
+        projection: args.projection.map(|p| match p {
+            ProjectionArg::Mixed => Projection::Approximate,
+            ProjectionArg::Exact => Projection::exact(),
+        }),
     };
-    let mut cholesky = false;
-    let mut tolerance = None;
-    let mut preconditioner = Preconditioner::default();
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        let v = args.next().unwrap_or_else(|| panic!("{a} needs a value"));
-        match a.as_str() {
-            "--sizes" => sizes = list(&v),
-            "--threads" => threads = list(&v),
-            "--steps" => pr.steps = v.parse().expect("--steps N"),
-            "--settle" => pr.settle = v.parse().expect("--settle N"),
-            "--solver" => cholesky = v == "cholesky",
-            "--tolerance" => tolerance = Some(v.parse::<f64>().expect("--tolerance X")),
-            "--preconditioner" => {
-                preconditioner = match v.as_str() {
-                    "jacobi" => Preconditioner::Jacobi,
-                    "amg" | "smoothed_aggregation" => Preconditioner::SmoothedAggregation,
-                    _ => panic!("--preconditioner jacobi|amg"),
-                }
-            }
-            "--projection" => {
-                pr.projection = Some(match v.as_str() {
-                    "mixed" | "approximate" => Projection::Approximate,
-                    "exact" => Projection::exact(),
-                    _ => panic!("--projection mixed|exact"),
-                })
-            }
-            _ => panic!("unknown option {a}"),
-        }
-    }
-    if cholesky {
+    let preconditioner = match args.preconditioner {
+        PreconditionerArg::Jacobi => Preconditioner::Jacobi,
+        PreconditionerArg::Amg => Preconditioner::SmoothedAggregation,
+    };
+    if let SolverArg::Cholesky = args.solver {
         pr.solver = LinearSolver::Cholesky;
     } else if let LinearSolver::ConjugateGradient {
         tolerance: tol,
@@ -238,7 +268,7 @@ fn main() {
     } = &mut pr.solver
     {
         *pre = preconditioner;
-        if let Some(t) = tolerance {
+        if let Some(t) = args.tolerance {
             *tol = t;
         }
     }

@@ -2,22 +2,26 @@
 //! bottom pressure against ρ g h, the kinetic energy of the spurious
 //! currents and the solver's figures.
 //!
-//! `cargo run --release -p mps-core --example still_water -- [h/l0 = 20] [end time s = 2]`
+//! `cargo run --release -p mps-core --example still_water -- [--per-depth 20] [--end 2]`
 
+use clap::Parser;
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::{Kind, Simulation, SolverConfig, SourceTerm};
 
+/// Runs still water (see the module docs).
+#[derive(Parser)]
+struct Args {
+    /// Resolution: still-water depth over the spacing, h/l0.
+    #[arg(long, default_value_t = 20.0)]
+    per_depth: f64,
+    /// End time, s.
+    #[arg(long, default_value_t = 2.0)]
+    end: f64,
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let arg = |k: usize, default: f64| -> f64 {
-        args.get(k).map_or(default, |s| {
-            s.parse().unwrap_or_else(|_| {
-                eprintln!("argument {k} must be a number, got `{s}`");
-                std::process::exit(2)
-            })
-        })
-    };
-    let (per_depth, end) = (arg(1, 20.0), arg(2, 2.0));
+    let args = Args::parse();
+    let (per_depth, end) = (args.per_depth, args.end);
     let (width, depth) = (1.0, 0.5);
     let l0 = depth / per_depth;
     let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
