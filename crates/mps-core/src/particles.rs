@@ -86,4 +86,13 @@ impl Particles {
             .filter(|(_, &k)| k == Kind::Fluid)
             .map(|(i, _)| i)
     }
+
+    /// Number of fluid particles flagged as free surface.
+    pub fn surface_count(&self) -> usize {
+        self.kind
+            .iter()
+            .zip(&self.surface)
+            .filter(|(&k, &s)| k == Kind::Fluid && s)
+            .count()
+    }
 }

@@ -472,12 +472,7 @@ impl Simulation {
         let (kinetic_energy, potential_energy) = self.energy();
         let p = &self.particles;
         let fluid = p.count(Kind::Fluid);
-        let surface = p
-            .kind
-            .iter()
-            .zip(&p.surface)
-            .filter(|(&k, &s)| k == Kind::Fluid && s)
-            .count();
+        let surface = p.surface_count();
         StepRecord {
             step: self.step,
             time: self.time,

@@ -6,11 +6,12 @@
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::ppe::{ApproximateProjection, PpeInput, Preconditioner};
 use mps_core::{
-    Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators, Particles,
-    PressureProjection, Radii, Simulation, SolverConfig, Vec2,
+    Kernel, LinearSolver, Particles, PressureProjection, Radii, Simulation, SolverConfig, Vec2,
 };
+mod support;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use support::{jittered_tank, Setup};
 
 const AMG: Preconditioner = Preconditioner::SmoothedAggregation;
 
@@ -23,23 +24,8 @@ fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, Approxima
         number_density: 3.1,
         laplacian: 3.1,
     };
-    let mut p = still_water_tank(width, depth, depth * 1.2, l0, dummy_layers_for(3.1));
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    for i in 0..p.len() {
-        if p.kind[i] == Kind::Fluid {
-            p.pos[i] += Vec2::new(
-                rng.random_range(-jitter..jitter),
-                rng.random_range(-jitter..jitter),
-            ) * l0;
-        }
-    }
-    let ops = Operators::new(kernel, LatticeConstants::new(kernel, l0, radii));
-    let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
-    nb.build(&p.pos);
-    for i in 0..p.len() {
-        p.number_density[i] = ops.number_density(i, &p.pos, nb.of(i));
-        p.surface[i] = p.number_density[i] < 0.97 * ops.lattice.n0;
-    }
+    let Setup { p, ops, nb } =
+        jittered_tank((width, depth, depth * 1.2), l0, kernel, radii, jitter, 5);
     let mut sys = ApproximateProjection::default();
     sys.assemble(&PpeInput {
         pos: &p.pos,

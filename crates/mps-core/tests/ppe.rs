@@ -1,46 +1,24 @@
 //! The PPE two ways: a manufactured solution, and the assembled matrix
 //! against the Laplacian applied directly. Plus the droplet case.
 
-use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::ppe::{ApproximateProjection, ExactProjection, PpeInput};
 use mps_core::{
     Kernel, Kind, LatticeConstants, LinearSolver, NeighbourList, Operators, Particles,
     PressureProjection, Radii, Vec2,
 };
+mod support;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use support::{jittered_tank, Setup};
 
-struct Setup {
-    p: Particles,
-    ops: Operators,
-    nb: NeighbourList,
-}
-
-/// A still-water tank with its particles perturbed by ±`jitter` l0 (fluid
-/// only) and the surface flags set by β = 0.97.
+/// A still-water tank 0.5 m × 0.3 m with its particles perturbed by
+/// ±`jitter` l0 (fluid only) and the surface flags set by β = 0.97.
 fn tank(l0: f64, jitter: f64, kernel: Kernel) -> Setup {
     let radii = Radii {
         number_density: 2.1,
         laplacian: 3.1,
     };
-    let mut p = still_water_tank(0.5, 0.3, 0.4, l0, dummy_layers_for(3.1));
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    for i in 0..p.len() {
-        if p.kind[i] == Kind::Fluid && jitter > 0.0 {
-            p.pos[i] += Vec2::new(
-                rng.random_range(-jitter..jitter),
-                rng.random_range(-jitter..jitter),
-            ) * l0;
-        }
-    }
-    let ops = Operators::new(kernel, LatticeConstants::new(kernel, l0, radii));
-    let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
-    nb.build(&p.pos);
-    for i in 0..p.len() {
-        p.number_density[i] = ops.number_density(i, &p.pos, nb.of(i));
-        p.surface[i] = p.number_density[i] < 0.97 * ops.lattice.n0;
-    }
-    Setup { p, ops, nb }
+    jittered_tank((0.5, 0.3, 0.4), l0, kernel, radii, jitter, 11)
 }
 
 fn input<'a>(s: &'a Setup, vel: &'a [Vec2], gravity: f64, dt: f64) -> PpeInput<'a> {

@@ -93,12 +93,7 @@ pub fn global(
     record: Option<&StepRecord>,
 ) -> GlobalSample {
     let (kinetic_energy, potential_energy) = energy(p, mass, gravity);
-    let surface = p
-        .kind
-        .iter()
-        .zip(&p.surface)
-        .filter(|(&k, &s)| k == Kind::Fluid && s)
-        .count();
+    let surface = p.surface_count();
     let max_speed = p
         .fluid_indices()
         .map(|i| p.vel[i].norm())
