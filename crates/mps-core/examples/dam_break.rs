@@ -70,8 +70,6 @@ struct Row {
     fluid: usize,
     steps: usize,
     wall: Duration,
-    solve: Duration,
-    setup: Duration,
     stages: mps_core::StageTimes,
     iterations: usize,
     max_iterations: usize,
@@ -93,8 +91,6 @@ fn run(l0: f64, dt: f64, end: f64, pre: Preconditioner, threads: usize) -> Row {
             fluid: sim.particles.count(mps_core::Kind::Fluid),
             steps: 0,
             wall: Duration::ZERO,
-            solve: Duration::ZERO,
-            setup: Duration::ZERO,
             stages: mps_core::StageTimes::default(),
             iterations: 0,
             max_iterations: 0,
@@ -109,13 +105,7 @@ fn run(l0: f64, dt: f64, end: f64, pre: Preconditioner, threads: usize) -> Row {
                 Ok(rec) => {
                     row.wall += t.elapsed();
                     row.steps += 1;
-                    row.solve += rec.timing.ppe_solve;
-                    row.setup += rec.timing.ppe_setup;
-                    let s = &mut row.stages;
-                    s.neighbours += rec.timing.neighbours;
-                    s.predict += rec.timing.predict;
-                    s.ppe_assembly += rec.timing.ppe_assembly;
-                    s.correct += rec.timing.correct;
+                    row.stages += rec.timing;
                     row.iterations += rec.ppe_iterations;
                     row.max_iterations = row.max_iterations.max(rec.ppe_iterations);
                 }
@@ -193,8 +183,8 @@ fn main() {
                 r.steps,
                 w * 1e6 / (r.steps.max(1) * r.particles) as f64,
                 w * 1e3 / r.steps.max(1) as f64,
-                100.0 * r.solve.as_secs_f64() / w,
-                100.0 * r.setup.as_secs_f64() / w,
+                100.0 * r.stages.ppe_solve.as_secs_f64() / w,
+                100.0 * r.stages.ppe_setup.as_secs_f64() / w,
                 100.0 * r.stages.neighbours.as_secs_f64() / w,
                 100.0 * r.stages.predict.as_secs_f64() / w,
                 100.0 * r.stages.ppe_assembly.as_secs_f64() / w,

@@ -152,13 +152,7 @@ fn run(size: &'static str, per_depth: usize, threads: usize, pr: Protocol) -> Ro
             let t = Instant::now();
             let rec = sim.step().expect("step");
             row.wall += t.elapsed();
-            let s = &mut row.stages;
-            s.neighbours += rec.timing.neighbours;
-            s.predict += rec.timing.predict;
-            s.ppe_assembly += rec.timing.ppe_assembly;
-            s.ppe_solve += rec.timing.ppe_solve;
-            s.ppe_setup += rec.timing.ppe_setup;
-            s.correct += rec.timing.correct;
+            row.stages += rec.timing;
             row.iterations += rec.ppe_iterations;
             row.max_iterations = row.max_iterations.max(rec.ppe_iterations);
             row.unknowns = rec.ppe_unknowns;

@@ -73,6 +73,18 @@ impl StageTimes {
     }
 }
 
+impl std::ops::AddAssign for StageTimes {
+    /// Stage by stage (totals over steps).
+    fn add_assign(&mut self, o: Self) {
+        self.neighbours += o.neighbours;
+        self.predict += o.predict;
+        self.ppe_assembly += o.ppe_assembly;
+        self.ppe_solve += o.ppe_solve;
+        self.ppe_setup += o.ppe_setup;
+        self.correct += o.correct;
+    }
+}
+
 /// Why a step failed. The particle state is left as it was at the failure,
 /// so the caller can write it out for diagnosis; [`Simulation::steps`] and
 /// [`Simulation::time`] still count only the completed steps.
