@@ -239,7 +239,18 @@ struct Args {
 
 fn main() {
     let args = Args::parse();
-    let (sizes, threads) = (args.sizes, args.threads);
+    let pr = protocol(&args);
+    println!(
+        "solver {:?}, projection {:?}, {} settling steps, {} measured steps",
+        pr.solver, pr.projection, pr.settle, pr.steps
+    );
+    let rows = table(&args.sizes, &args.threads, pr);
+    print_fits(&rows, &args.threads);
+    print_speed_ups(&rows);
+}
+
+/// The measurement protocol the arguments ask for.
+fn protocol(args: &Args) -> Protocol {
     let mut pr = Protocol {
         settle: args.settle,
         steps: args.steps,
@@ -266,11 +277,11 @@ fn main() {
             *tol = t;
         }
     }
-    println!(
-        "solver {:?}, projection {:?}, {} settling steps, {} measured steps",
-        pr.solver, pr.projection, pr.settle, pr.steps
-    );
+    pr
+}
 
+/// Runs every size at every thread count, printing a table row per run.
+fn table(sizes: &[String], threads: &[usize], pr: Protocol) -> Vec<Row> {
     println!(
         "| size | threads | particles | fluid | unknowns | ms/step | CPU ms/step | µs/particle-step | \
          neighbours % | predict % | ppe_assembly % | ppe_solve % | correct % | other % | \
@@ -278,12 +289,12 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
-    for s in &sizes {
+    for s in sizes {
         let &(name, per_depth) = SIZES
             .iter()
             .find(|(n, _)| n == s)
             .unwrap_or_else(|| panic!("size {s} is not one of {SIZES:?}"));
-        for &t in &threads {
+        for &t in threads {
             let r = run(name, per_depth, t, pr);
             let st = &r.stages;
             let other = r.wall.saturating_sub(st.total());
@@ -313,8 +324,13 @@ fn main() {
         }
     }
 
+    rows
+}
+
+/// The N^α fits of time per step, PPE solve, the rest, and iterations.
+fn print_fits(rows: &[Row], threads: &[usize]) {
     println!();
-    for &t in &threads {
+    for &t in threads {
         let sel: Vec<&Row> = rows.iter().filter(|r| r.threads == t).collect();
         if sel.len() < 2 {
             continue;
@@ -348,6 +364,10 @@ fn main() {
             sel.len()
         );
     }
+}
+
+/// The 2-thread speed-up of each size run at 1 and 2 threads.
+fn print_speed_ups(rows: &[Row]) {
     for pair in rows.chunks(2) {
         if let [a, b] = pair {
             if a.size == b.size && a.threads == 1 && b.threads == 2 {
