@@ -172,7 +172,7 @@ fn overrides_index_probe_lists() {
     let mut s = Scene::from_toml_str(&text).unwrap();
     s.apply_override("probes.0.radius=3").unwrap();
     match &s.probes[0] {
-        mps_cases::scene::ProbeSpec::Pressure { radius, .. } => assert_eq!(*radius, 3.0),
+        mps_cases::scene::ProbeSpec::Pressure(p) => assert_eq!(p.radius, 3.0),
         other => panic!("{other:?}"),
     }
     let err = s

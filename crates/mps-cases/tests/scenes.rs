@@ -53,7 +53,7 @@ fn every_scene_runs_a_few_steps() {
         assert!(dir.path().join("summary.json").exists());
         assert!(dir.path().join("global.csv").exists());
         for p in &scene.probes {
-            if !matches!(p, mps_cases::scene::ProbeSpec::Profile { .. }) {
+            if !matches!(p, mps_cases::scene::ProbeSpec::Profile(_)) {
                 assert!(dir.path().join(format!("{}.csv", p.name())).exists());
             }
         }

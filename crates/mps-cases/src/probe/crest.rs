@@ -2,7 +2,7 @@
 //! the main body's free surface.
 
 use nalgebra::{Matrix3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::listed::{lerp, Interpolate};
 use super::tracker::{Measure, Tracker};
@@ -10,7 +10,6 @@ use super::{
     cramer, Context, Frame, Outputs, ProbeRecord, ProbeSummary, Recorded, Row, SurfacePoint,
 };
 use crate::output::OutputError;
-use crate::scene::ProbeSpec;
 
 /// The crest of a wave.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -196,16 +195,37 @@ pub(super) struct CrestFit {
     window: usize,
 }
 
-/// The crest tracker of `spec` (window `window`): `NAME.csv` (time, crest
-/// x, crest height) and the crest at listed times.
+/// A crest probe (`kind = "crest"`): crest position and height above still
+/// water ([`crest_fit`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrestSpec {
+    /// Probe name (required): the file stem of its CSV.
+    pub name: String,
+    /// Half-width of the fit window, in columns (l0): the parabola is
+    /// fitted to 2 × window + 1 columns. Default 3; 0 takes the highest
+    /// column and its two neighbours only.
+    #[serde(default = "default_window")]
+    pub window: usize,
+    /// Times, s, at which the summary reports the crest (interpolated
+    /// between the two steps around each time). Default none.
+    #[serde(default)]
+    pub times: Vec<f64>,
+}
+
+fn default_window() -> usize {
+    3
+}
+
+/// The crest tracker of `spec`: `NAME.csv` (time, crest x, crest height)
+/// and the crest at listed times.
 pub(super) fn probe(
-    spec: &ProbeSpec,
-    window: usize,
+    spec: &CrestSpec,
     ctx: &Context,
     out: &mut Outputs<'_>,
 ) -> Result<Tracker<CrestFit>, OutputError> {
     let writer = out.series(
-        &format!("{}.csv", spec.name()),
+        &format!("{}.csv", spec.name),
         &[
             &ctx.head,
             "crest tracker: top of each lattice column of the main fluid body; crest = vertex of the least-squares parabola over the columns around the highest running mean (probe::crest_fit)",
@@ -213,8 +233,16 @@ pub(super) fn probe(
         ],
         &[("time", "s"), ("crest_x", "m"), ("crest_height", "m")],
     )?;
-    let fit = CrestFit { l0: ctx.l0, window };
-    Ok(Tracker::new(spec, fit, Recorded::new(writer)))
+    let fit = CrestFit {
+        l0: ctx.l0,
+        window: spec.window,
+    };
+    Ok(Tracker::new(
+        &spec.name,
+        &spec.times,
+        fit,
+        Recorded::new(writer),
+    ))
 }
 
 impl Measure for CrestFit {

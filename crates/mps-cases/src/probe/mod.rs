@@ -29,15 +29,17 @@ use mps_core::Particles;
 use serde::Serialize;
 
 use crate::output::{OutputError, SeriesWriter};
-use crate::scene::{ProbeSpec, Scene, WallSide};
+use crate::scene::{ProbeSpec, Scene, SceneError, Validator, WallSide};
 
 pub use body::{fluid, fluid_groups, main_body, surface_profile, SurfacePoint, MAIN_BODY_LINK};
-pub use crest::{crest, crest_fit, Crest, CrestAt};
+pub use crest::{crest, crest_fit, Crest, CrestAt, CrestSpec};
 pub use global::{counts, energy, global, Counts, GlobalProbe, GlobalSample, GlobalSummary};
-pub use pressure::{pressure_at, PressureAverage, PressureField, PressureSample};
-pub use profile::{ProfileAt, ProfileSample};
-pub use runup::{runup, RunupSample};
-pub use surge_front::{surge_front, FrontAt};
+pub use pressure::{
+    pressure_at, PressureAverage, PressureEstimator, PressureField, PressureSample, PressureSpec,
+};
+pub use profile::{ProfileAt, ProfileSample, ProfileSpec};
+pub use runup::{runup, RunupSample, RunupSpec};
+pub use surge_front::{surge_front, FrontAt, SurgeFrontSpec};
 
 /// One probe of a run (see the [module docs](self)). The runner calls, in
 /// this order: [`sample`](Self::sample) and [`start`](Self::start) at t = 0;
@@ -85,27 +87,30 @@ pub fn build(
     out: &mut Outputs<'_>,
 ) -> Result<Box<dyn Probe>, OutputError> {
     Ok(match spec {
-        ProbeSpec::Crest { window, .. } => Box::new(crest::probe(spec, *window, ctx, out)?),
-        ProbeSpec::Runup { name, wall, band } => Box::new(runup::RunupProbe::new(
-            name,
-            *wall,
-            scene.wall_x(*wall),
-            *band,
-            ctx,
-            out,
-        )?),
-        ProbeSpec::Profile { name, times } => Box::new(profile::ProfileProbe::new(name, times)),
-        ProbeSpec::Pressure {
-            name,
-            point,
-            radius,
-            estimator,
-            average,
-        } => Box::new(pressure::PressureProbe::new(
-            name, *point, *radius, *estimator, *average, ctx, out,
-        )?),
-        ProbeSpec::SurgeFront { .. } => Box::new(surge_front::probe(spec, ctx, out)?),
+        ProbeSpec::Crest(s) => Box::new(crest::probe(s, ctx, out)?),
+        ProbeSpec::Runup(s) => Box::new(runup::RunupProbe::new(s, scene, ctx, out)?),
+        ProbeSpec::Profile(s) => Box::new(profile::ProfileProbe::new(s)),
+        ProbeSpec::Pressure(s) => Box::new(pressure::PressureProbe::new(s, ctx, out)?),
+        ProbeSpec::SurgeFront(s) => Box::new(surge_front::probe(s, ctx, out)?),
     })
+}
+
+impl ProbeSpec {
+    /// The checks of the probe's own kind (those shared by every kind, its
+    /// name and times, are the scene's); `key` names a field of its table.
+    pub(crate) fn check(
+        &self,
+        scene: &Scene,
+        v: &Validator,
+        key: &dyn Fn(&str) -> String,
+    ) -> Result<(), SceneError> {
+        match self {
+            ProbeSpec::Crest(_) | ProbeSpec::SurgeFront(_) => Ok(()),
+            ProbeSpec::Runup(s) => s.check(v, key),
+            ProbeSpec::Profile(s) => s.check(v, key),
+            ProbeSpec::Pressure(s) => s.check(scene, v, key),
+        }
+    }
 }
 
 /// What the probes of a scene share: its geometry and the header lines of

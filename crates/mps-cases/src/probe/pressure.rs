@@ -3,11 +3,11 @@
 
 use mps_core::{Kernel, Particles, Vec2};
 use nalgebra::{Matrix3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{cramer, Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::PressureEstimator;
+use crate::scene::{Scene, SceneError, Validator};
 
 /// The pressure-carrying particles (fluid and wall; dummies are left out)
 /// binned in square cells, to find those near a point without scanning
@@ -197,6 +197,94 @@ impl Row for PressureSample {
     }
 }
 
+/// How a pressure probe estimates p at its point from nearby particles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureEstimator {
+    /// Σ w_j p_j / Σ w_j (quartic spline weight of radius `radius`).
+    /// Biased by the pressure gradient when the neighbourhood is one-sided
+    /// (a point on the bed sees only the water above it).
+    #[default]
+    KernelAverage,
+    /// Weighted least-squares fit p ≈ a + b (x − x_p) + c (y − y_p) with the
+    /// same weights; the estimate is a. Exact for a linear (e.g.
+    /// hydrostatic) field even on a one-sided neighbourhood.
+    LinearFit,
+}
+
+/// A pressure probe (`kind = "pressure"`): the pressure at a point
+/// ([`pressure_at`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PressureSpec {
+    /// Probe name (required).
+    pub name: String,
+    /// The point (x, y), m (required), inside the tank.
+    pub point: [f64; 2],
+    /// Radius of the weight, in units of l0. Default 2.5.
+    #[serde(default = "default_radius")]
+    pub radius: f64,
+    /// Estimator. Default `"kernel_average"`.
+    #[serde(default)]
+    pub estimator: PressureEstimator,
+    /// Time window [from, to], s, over which the summary averages the
+    /// pressure (every step, weighted by Δt). Default: no average.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub average: Option<[f64; 2]>,
+}
+
+fn default_radius() -> f64 {
+    2.5
+}
+
+impl PressureSpec {
+    /// Refuses a point outside the tank of `scene`, a radius below one
+    /// spacing and an averaging window outside the run; `key` names a
+    /// field of this probe's table.
+    pub(crate) fn check(
+        &self,
+        scene: &Scene,
+        v: &Validator,
+        key: &dyn Fn(&str) -> String,
+    ) -> Result<(), SceneError> {
+        let PressureSpec {
+            point,
+            radius,
+            average,
+            ..
+        } = self;
+        let end = scene.numerics.end_time;
+        let (w, top) = (scene.right_wall_x(), scene.domain.wall_height);
+        if !(point.iter().all(|c| c.is_finite())
+            && (0.0..=w).contains(&point[0])
+            && (0.0..=top).contains(&point[1]))
+        {
+            return Err(v.error(
+                key("point"),
+                format!(
+                    "({}, {}) m is outside the tank 0..{w:.3} × 0..{top} m",
+                    point[0], point[1]
+                ),
+            ));
+        }
+        if !(radius.is_finite() && *radius >= 1.0) {
+            return Err(v.error(
+                key("radius"),
+                format!("must be >= 1 (units of l0) to reach any particle, got {radius}"),
+            ));
+        }
+        if let Some([a, b]) = *average {
+            if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= end) {
+                return Err(v.error(
+                    key("average"),
+                    format!("[{a}, {b}] s must satisfy 0 <= from < to <= end_time = {end} s"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The pressure probe: `NAME.csv` (time, p) and the Δt-weighted mean over
 /// its window.
 pub(super) struct PressureProbe {
@@ -213,15 +301,20 @@ pub(super) struct PressureProbe {
 }
 
 impl PressureProbe {
+    /// The probe of `spec`: creates `NAME.csv`.
     pub(super) fn new(
-        name: &str,
-        point: [f64; 2],
-        radius: f64,
-        estimator: PressureEstimator,
-        window: Option<[f64; 2]>,
+        spec: &PressureSpec,
         ctx: &Context,
         out: &mut Outputs<'_>,
     ) -> Result<Self, OutputError> {
+        let PressureSpec {
+            name,
+            point,
+            radius,
+            estimator,
+            average: window,
+        } = spec;
+        let (point, radius, estimator, window) = (*point, *radius, *estimator, *window);
         let writer = out.series(
             &format!("{name}.csv"),
             &[

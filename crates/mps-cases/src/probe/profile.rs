@@ -1,11 +1,12 @@
 //! The free-surface profile probe (`docs/method.md` §8): η(x) of the main
 //! body at listed times, one CSV per time.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::listed::{lerp, Interpolate, ListedTimes};
 use super::{Frame, Outputs, Probe, ProbeRecord, ProbeSummary, SurfacePoint};
 use crate::output::OutputError;
+use crate::scene::{SceneError, Validator};
 
 /// A profile written at one time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -73,6 +74,32 @@ impl Interpolate for Vec<SurfacePoint> {
     }
 }
 
+/// A profile probe (`kind = "profile"`): the free-surface elevation η(x)
+/// at listed times ([`super::surface_profile`]), one CSV per time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileSpec {
+    /// Probe name (required).
+    pub name: String,
+    /// Times, s (required, at least one).
+    pub times: Vec<f64>,
+}
+
+impl ProfileSpec {
+    /// Refuses an empty list of times; `key` names a field of this probe's
+    /// table.
+    pub(crate) fn check(
+        &self,
+        v: &Validator,
+        key: &dyn Fn(&str) -> String,
+    ) -> Result<(), SceneError> {
+        if self.times.is_empty() {
+            return Err(v.error(key("times"), "list at least one time, s".into()));
+        }
+        Ok(())
+    }
+}
+
 /// The profile probe: `NAME_tT.TTTT.csv` (x, η) at each listed time.
 pub(super) struct ProfileProbe {
     name: String,
@@ -82,10 +109,11 @@ pub(super) struct ProfileProbe {
 }
 
 impl ProfileProbe {
-    pub(super) fn new(name: &str, times: &[f64]) -> Self {
+    /// The probe of `spec` (its CSVs are created at the listed times).
+    pub(super) fn new(spec: &ProfileSpec) -> Self {
         Self {
-            name: name.to_owned(),
-            listed: ListedTimes::new(times),
+            name: spec.name.clone(),
+            listed: ListedTimes::new(&spec.times),
             written: Vec::new(),
             profiles: Vec::new(),
         }

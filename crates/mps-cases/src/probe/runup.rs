@@ -2,10 +2,11 @@
 //! wall, and its maximum over every step.
 
 use mps_core::Particles;
+use serde::{Deserialize, Serialize};
 
 use super::{Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::WallSide;
+use crate::scene::{Scene, SceneError, Validator, WallSide};
 
 /// Wall run-up: the highest y of the particles `selection` (typically
 /// [`super::main_body`]) whose distance from the wall column x = `wall_x` is
@@ -43,6 +44,43 @@ impl Row for RunupSample {
     }
 }
 
+/// A run-up probe (`kind = "runup"`): the highest water on a wall above
+/// still water ([`runup`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunupSpec {
+    /// Probe name (required).
+    pub name: String,
+    /// Which wall (required): `"left"` or `"right"`.
+    pub wall: WallSide,
+    /// Width of the band next to the wall, in units of l0. Default 1.5.
+    #[serde(default = "default_band")]
+    pub band: f64,
+}
+
+fn default_band() -> f64 {
+    1.5
+}
+
+impl RunupSpec {
+    /// Refuses a band too narrow to hold the wall-adjacent column; `key`
+    /// names a field of this probe's table.
+    pub(crate) fn check(
+        &self,
+        v: &Validator,
+        key: &dyn Fn(&str) -> String,
+    ) -> Result<(), SceneError> {
+        let band = self.band;
+        if !(band.is_finite() && band >= 0.5) {
+            return Err(v.error(
+                key("band"),
+                format!("must be >= 0.5 (units of l0) so the band holds the wall-adjacent column, got {band}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The run-up gauge: `NAME.csv` (time, R, max R) and the maximum over
 /// every step.
 pub(super) struct RunupProbe {
@@ -59,14 +97,16 @@ pub(super) struct RunupProbe {
 }
 
 impl RunupProbe {
+    /// The gauge of `spec` on the wall of `scene`: creates `NAME.csv`.
     pub(super) fn new(
-        name: &str,
-        wall: WallSide,
-        wall_x: f64,
-        band: f64,
+        spec: &RunupSpec,
+        scene: &Scene,
         ctx: &Context,
         out: &mut Outputs<'_>,
     ) -> Result<Self, OutputError> {
+        let RunupSpec { name, wall, band } = spec;
+        let (wall, band) = (*wall, *band);
+        let wall_x = scene.wall_x(wall);
         let side = match wall {
             WallSide::Left => "left",
             WallSide::Right => "right",

@@ -2,12 +2,11 @@
 //! as in a dam break.
 
 use mps_core::Particles;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::tracker::{Measure, Tracker};
 use super::{Context, Frame, Outputs, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::ProbeSpec;
 
 /// Surge front: the largest x of the particles `selection` (typically
 /// [`super::main_body`], so a detached jet does not count), m. None when
@@ -34,22 +33,40 @@ impl Row for FrontAt {
 /// The surge-front probe's measure: [`surge_front`] of the main body.
 pub(super) struct Front;
 
+/// A surge-front probe (`kind = "surge_front"`): the leading edge of the
+/// main fluid body ([`surge_front`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurgeFrontSpec {
+    /// Probe name (required).
+    pub name: String,
+    /// Times, s, at which the summary reports the front (interpolated).
+    /// Default none.
+    #[serde(default)]
+    pub times: Vec<f64>,
+}
+
 /// The surge-front probe of `spec`: `NAME.csv` (time, front x) and the
 /// front at listed times.
 pub(super) fn probe(
-    spec: &ProbeSpec,
+    spec: &SurgeFrontSpec,
     ctx: &Context,
     out: &mut Outputs<'_>,
 ) -> Result<Tracker<Front>, OutputError> {
     let writer = out.series(
-        &format!("{}.csv", spec.name()),
+        &format!("{}.csv", spec.name),
         &[
             &ctx.head,
             "surge front: largest x of the main fluid body (fluid particles linked closer than 1.5 l0, largest group)",
         ],
         &[("time", "s"), ("front_x", "m")],
     )?;
-    Ok(Tracker::new(spec, Front, Recorded::new(writer)))
+    Ok(Tracker::new(
+        &spec.name,
+        &spec.times,
+        Front,
+        Recorded::new(writer),
+    ))
 }
 
 impl Measure for Front {

@@ -5,7 +5,6 @@
 use super::listed::{Interpolate, ListedTimes};
 use super::{Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::ProbeSpec;
 
 /// What a tracker measures, and how its rows and figures look.
 pub(super) trait Measure {
@@ -33,13 +32,14 @@ pub(super) struct Tracker<M: Measure> {
 }
 
 impl<M: Measure> Tracker<M> {
-    /// The tracker of `spec` measuring with `measure`, writing `series`.
-    pub(super) fn new(spec: &ProbeSpec, measure: M, series: Recorded<M::Row>) -> Self {
+    /// The tracker of probe `name` with the listed `times`, measuring with
+    /// `measure`, writing `series`.
+    pub(super) fn new(name: &str, times: &[f64], measure: M, series: Recorded<M::Row>) -> Self {
         Self {
-            name: spec.name().to_owned(),
+            name: name.to_owned(),
             measure,
             series,
-            listed: ListedTimes::new(spec.times()),
+            listed: ListedTimes::new(times),
             at: Vec::new(),
         }
     }
