@@ -24,7 +24,14 @@ impl Scene {
             file: self.file_label(),
             warnings: Vec::new(),
         };
-        self.check(&mut v)?;
+        self.check_name(&mut v)?;
+        self.check_numerics(&mut v)?;
+        self.check_fluid(&mut v)?;
+        self.check_domain(&mut v)?;
+        self.check_depth(&mut v)?;
+        self.check_wall_height(&mut v)?;
+        self.check_initial(&mut v)?;
+        self.check_output(&mut v)?;
         self.check_time_step(&mut v)?;
         self.check_probes(&mut v)?;
         let config = self
@@ -34,7 +41,8 @@ impl Scene {
         Ok((config, v.warnings))
     }
 
-    fn check(&self, v: &mut Validator) -> Result<(), SceneError> {
+    /// `name`: a valid directory name.
+    fn check_name(&self, v: &mut Validator) -> Result<(), SceneError> {
         let name_ok = !self.name.is_empty()
             && self
                 .name
@@ -51,11 +59,26 @@ impl Scene {
                 ),
             ));
         }
-        let l0 = self.spacing();
-        v.positive("numerics.particle_spacing", l0, "m")?;
+        Ok(())
+    }
+
+    /// `[numerics]`: the spacing and the end time.
+    fn check_numerics(&self, v: &mut Validator) -> Result<(), SceneError> {
+        v.positive("numerics.particle_spacing", self.spacing(), "m")?;
         v.positive("numerics.end_time", self.numerics.end_time, "s")?;
+        Ok(())
+    }
+
+    /// `[fluid]`: density and gravity.
+    fn check_fluid(&self, v: &mut Validator) -> Result<(), SceneError> {
         v.positive("fluid.density", self.fluid.density, "kg/m³")?;
         v.positive("fluid.gravity", self.fluid.gravity, "m/s²")?;
+        Ok(())
+    }
+
+    /// `[domain]`: its sizes, and enough spacings across the tank.
+    fn check_domain(&self, v: &mut Validator) -> Result<(), SceneError> {
+        let l0 = self.spacing();
         v.positive("domain.width", self.domain.width, "m")?;
         v.positive("domain.wall_height", self.domain.wall_height, "m")?;
         if let Some(room) = self.domain.headroom {
@@ -86,6 +109,12 @@ impl Scene {
                 ),
             );
         }
+        Ok(())
+    }
+
+    /// `fluid.depth`: allowed for the initial condition, and resolved.
+    fn check_depth(&self, v: &mut Validator) -> Result<(), SceneError> {
+        let l0 = self.spacing();
         let h = self.fluid.depth;
         let dam = matches!(self.fluid.initial, InitialCondition::DamBreak { .. });
         if !h.is_finite() || h < 0.0 || (h == 0.0 && !dam) {
@@ -115,6 +144,11 @@ impl Scene {
                 );
             }
         }
+        Ok(())
+    }
+
+    /// `domain.wall_height`: above the highest initial water level.
+    fn check_wall_height(&self, v: &mut Validator) -> Result<(), SceneError> {
         let level = self.max_initial_level();
         if self.domain.wall_height <= level {
             return Err(v.error(
@@ -125,51 +159,76 @@ impl Scene {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// `fluid.initial`: the solitary wave's or the dam break's parameters.
+    fn check_initial(&self, v: &mut Validator) -> Result<(), SceneError> {
         match self.fluid.initial {
-            InitialCondition::StillWater => {}
+            InitialCondition::StillWater => Ok(()),
             InitialCondition::SolitaryWave {
                 height, crest_x, ..
-            } => self.check_solitary(v, height, crest_x)?,
+            } => {
+                self.check_wave_height(v, height)?;
+                self.check_wave_fits(v, height, crest_x)?;
+                self.warn_truncated_wave(v, height, crest_x);
+                Ok(())
+            }
             InitialCondition::DamBreak {
                 column_width,
                 column_height,
-            } => {
-                v.positive("fluid.initial.column_width", column_width, "m")?;
-                v.positive("fluid.initial.column_height", column_height, "m")?;
-                if column_width > width - l0 {
-                    return Err(v.error(
+            } => self.check_dam_break(v, column_width, column_height),
+        }
+    }
+
+    /// The dam break's water column: positive, resolved, fitting the tank
+    /// and above the wet bed.
+    fn check_dam_break(
+        &self,
+        v: &mut Validator,
+        column_width: f64,
+        column_height: f64,
+    ) -> Result<(), SceneError> {
+        let (l0, width, h) = (self.spacing(), self.domain.width, self.fluid.depth);
+        v.positive("fluid.initial.column_width", column_width, "m")?;
+        v.positive("fluid.initial.column_height", column_height, "m")?;
+        if column_width > width - l0 {
+            return Err(v.error(
                         "fluid.initial.column_width",
                         format!(
                             "{column_width} m does not fit the {width} m tank with room to flow; make it at most {:.4} m or widen domain.width",
                             width - l0
                         ),
                     ));
-                }
-                for (key, size) in [
-                    ("fluid.initial.column_width", column_width),
-                    ("fluid.initial.column_height", column_height),
-                ] {
-                    let n = size / l0;
-                    if n < MIN_PARTICLES_PER_HEIGHT {
-                        return Err(v.error(
+        }
+        for (key, size) in [
+            ("fluid.initial.column_width", column_width),
+            ("fluid.initial.column_height", column_height),
+        ] {
+            let n = size / l0;
+            if n < MIN_PARTICLES_PER_HEIGHT {
+                return Err(v.error(
                             "numerics.particle_spacing",
                             format!(
                                 "{l0} m resolves {key} = {size} m with only {n:.1} particles; use at most {:.4} m",
                                 size / MIN_PARTICLES_PER_HEIGHT
                             ),
                         ));
-                    }
-                }
-                if h >= column_height {
-                    return Err(v.error(
+            }
+        }
+        if h >= column_height {
+            return Err(v.error(
                         "fluid.depth",
                         format!(
                             "the wet-bed depth {h} m must be below the column height {column_height} m (0 for a dry bed)"
                         ),
                     ));
-                }
-            }
         }
+        Ok(())
+    }
+
+    /// `[output]`: the directory and the intervals.
+    fn check_output(&self, v: &mut Validator) -> Result<(), SceneError> {
         if self
             .output
             .directory
@@ -202,10 +261,10 @@ impl Scene {
         Ok(())
     }
 
-    fn check_solitary(&self, v: &mut Validator, big_h: f64, x0: f64) -> Result<(), SceneError> {
-        let l0 = self.spacing();
-        let h = self.fluid.depth;
-        let width = self.right_wall_x();
+    /// The solitary wave's height H: positive, resolved by the spacing;
+    /// above the breaking limit only a warning.
+    fn check_wave_height(&self, v: &mut Validator, big_h: f64) -> Result<(), SceneError> {
+        let (l0, h) = (self.spacing(), self.fluid.depth);
         v.positive("fluid.initial.height", big_h, "m")?;
         let per_height = big_h / l0;
         if per_height < MIN_PARTICLES_PER_HEIGHT {
@@ -226,10 +285,18 @@ impl Scene {
                 ),
             );
         }
+        Ok(())
+    }
+
+    /// The solitary wave's crest position x0: the part above H/2 inside the
+    /// tank.
+    fn check_wave_fits(&self, v: &mut Validator, big_h: f64, x0: f64) -> Result<(), SceneError> {
+        let (h, width) = (self.fluid.depth, self.right_wall_x());
         if !x0.is_finite() {
             return Err(v.error("fluid.initial.crest_x", format!("must be finite, got {x0}")));
         }
-        let k = (4.0 * h * h * h / (3.0 * big_h)).sqrt();
+        let wave = solitary_wave(h, big_h, x0);
+        let k = wave.length_scale();
         // Half-width at η = H/2: cosh² = 2.
         let half = k * (2f64.sqrt()).acosh();
         if x0 - half < 0.0 || x0 + half > width {
@@ -255,10 +322,18 @@ impl Scene {
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// Warns when the solitary wave's tails are cut by a wall.
+    fn warn_truncated_wave(&self, v: &mut Validator, big_h: f64, x0: f64) {
+        let (h, width) = (self.fluid.depth, self.right_wall_x());
+        let wave = solitary_wave(h, big_h, x0);
+        let k = wave.length_scale();
         // Tails: warn when η at a wall exceeds TAIL_FRACTION H.
         let tail = k * (1.0 / TAIL_FRACTION).sqrt().acosh();
-        let at_left = solitary_wave(h, big_h, x0).eta(0.0) / big_h;
-        let at_right = solitary_wave(h, big_h, x0).eta(width) / big_h;
+        let at_left = wave.eta(0.0) / big_h;
+        let at_right = wave.eta(width) / big_h;
         if at_left > TAIL_FRACTION || at_right > TAIL_FRACTION {
             // ∫ sech² = k tanh: the share of the wave's excess volume inside.
             let inside = 0.5 * (((width - x0) / k).tanh() + (x0 / k).tanh());
@@ -279,7 +354,6 @@ impl Scene {
                 ),
             );
         }
-        Ok(())
     }
 
     fn check_time_step(&self, v: &mut Validator) -> Result<(), SceneError> {
