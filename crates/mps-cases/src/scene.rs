@@ -51,7 +51,7 @@ use crate::solitary::SolitaryWave;
 mod checks;
 mod overrides;
 
-pub(crate) use checks::Validator;
+pub(crate) use checks::ProbeCheck;
 
 /// Largest target Courant number Cr = Δt V_max / l0 accepted for the
 /// adaptive time step, and largest `max_courant` of a fixed one.

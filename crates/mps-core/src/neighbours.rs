@@ -23,7 +23,7 @@ pub(crate) const BLOCK: usize = 512;
 pub struct NeighbourList {
     /// Row offsets, length N + 1.
     pub offsets: Vec<usize>,
-    /// Neighbour indices, length offsets[N].
+    /// Neighbour indices, length `offsets[N]`.
     pub indices: Vec<u32>,
     radius: f64,
     skin: f64,

@@ -29,7 +29,7 @@ use mps_core::Particles;
 use serde::Serialize;
 
 use crate::output::{OutputError, SeriesWriter};
-use crate::scene::{ProbeSpec, Scene, SceneError, Validator, WallSide};
+use crate::scene::{ProbeCheck, ProbeSpec, Scene, SceneError, WallSide};
 
 pub use body::{fluid, fluid_groups, main_body, surface_profile, SurfacePoint, MAIN_BODY_LINK};
 pub use crest::{crest, crest_fit, Crest, CrestAt, CrestSpec};
@@ -97,18 +97,13 @@ pub fn build(
 
 impl ProbeSpec {
     /// The checks of the probe's own kind (those shared by every kind, its
-    /// name and times, are the scene's); `key` names a field of its table.
-    pub(crate) fn check(
-        &self,
-        scene: &Scene,
-        v: &Validator,
-        key: &dyn Fn(&str) -> String,
-    ) -> Result<(), SceneError> {
+    /// name and times, are the scene's).
+    pub(crate) fn check(&self, at: &ProbeCheck<'_>) -> Result<(), SceneError> {
         match self {
             ProbeSpec::Crest(_) | ProbeSpec::SurgeFront(_) => Ok(()),
-            ProbeSpec::Runup(s) => s.check(v, key),
-            ProbeSpec::Profile(s) => s.check(v, key),
-            ProbeSpec::Pressure(s) => s.check(scene, v, key),
+            ProbeSpec::Runup(s) => s.check(at),
+            ProbeSpec::Profile(s) => s.check(at),
+            ProbeSpec::Pressure(s) => s.check(at),
         }
     }
 }

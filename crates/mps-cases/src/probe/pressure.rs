@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{cramer, Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::{Scene, SceneError, Validator};
+use crate::scene::{ProbeCheck, SceneError};
 
 /// The pressure-carrying particles (fluid and wall; dummies are left out)
 /// binned in square cells, to find those near a point without scanning
@@ -238,29 +238,24 @@ fn default_radius() -> f64 {
 }
 
 impl PressureSpec {
-    /// Refuses a point outside the tank of `scene`, a radius below one
-    /// spacing and an averaging window outside the run; `key` names a
-    /// field of this probe's table.
-    pub(crate) fn check(
-        &self,
-        scene: &Scene,
-        v: &Validator,
-        key: &dyn Fn(&str) -> String,
-    ) -> Result<(), SceneError> {
+    /// Refuses a point outside the tank, a radius below one spacing and an
+    /// averaging window outside the run.
+    pub(crate) fn check(&self, at: &ProbeCheck<'_>) -> Result<(), SceneError> {
         let PressureSpec {
             point,
             radius,
             average,
             ..
         } = self;
+        let scene = at.scene;
         let end = scene.numerics.end_time;
         let (w, top) = (scene.right_wall_x(), scene.domain.wall_height);
         if !(point.iter().all(|c| c.is_finite())
             && (0.0..=w).contains(&point[0])
             && (0.0..=top).contains(&point[1]))
         {
-            return Err(v.error(
-                key("point"),
+            return Err(at.error(
+                "point",
                 format!(
                     "({}, {}) m is outside the tank 0..{w:.3} × 0..{top} m",
                     point[0], point[1]
@@ -268,15 +263,15 @@ impl PressureSpec {
             ));
         }
         if !(radius.is_finite() && *radius >= 1.0) {
-            return Err(v.error(
-                key("radius"),
+            return Err(at.error(
+                "radius",
                 format!("must be >= 1 (units of l0) to reach any particle, got {radius}"),
             ));
         }
         if let Some([a, b]) = *average {
             if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= end) {
-                return Err(v.error(
-                    key("average"),
+                return Err(at.error(
+                    "average",
                     format!("[{a}, {b}] s must satisfy 0 <= from < to <= end_time = {end} s"),
                 ));
             }

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::listed::{lerp, Interpolate, ListedTimes};
 use super::{Frame, Outputs, Probe, ProbeRecord, ProbeSummary, SurfacePoint};
 use crate::output::OutputError;
-use crate::scene::{SceneError, Validator};
+use crate::scene::{ProbeCheck, SceneError};
 
 /// A profile written at one time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -86,15 +86,10 @@ pub struct ProfileSpec {
 }
 
 impl ProfileSpec {
-    /// Refuses an empty list of times; `key` names a field of this probe's
-    /// table.
-    pub(crate) fn check(
-        &self,
-        v: &Validator,
-        key: &dyn Fn(&str) -> String,
-    ) -> Result<(), SceneError> {
+    /// Refuses an empty list of times.
+    pub(crate) fn check(&self, at: &ProbeCheck<'_>) -> Result<(), SceneError> {
         if self.times.is_empty() {
-            return Err(v.error(key("times"), "list at least one time, s".into()));
+            return Err(at.error("times", "list at least one time, s".into()));
         }
         Ok(())
     }

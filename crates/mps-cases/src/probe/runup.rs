@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::{Scene, SceneError, Validator, WallSide};
+use crate::scene::{ProbeCheck, Scene, SceneError, WallSide};
 
 /// Wall run-up: the highest y of the particles `selection` (typically
 /// [`super::main_body`]) whose distance from the wall column x = `wall_x` is
@@ -63,17 +63,12 @@ fn default_band() -> f64 {
 }
 
 impl RunupSpec {
-    /// Refuses a band too narrow to hold the wall-adjacent column; `key`
-    /// names a field of this probe's table.
-    pub(crate) fn check(
-        &self,
-        v: &Validator,
-        key: &dyn Fn(&str) -> String,
-    ) -> Result<(), SceneError> {
+    /// Refuses a band too narrow to hold the wall-adjacent column.
+    pub(crate) fn check(&self, at: &ProbeCheck<'_>) -> Result<(), SceneError> {
         let band = self.band;
         if !(band.is_finite() && band >= 0.5) {
-            return Err(v.error(
-                key("band"),
+            return Err(at.error(
+                "band",
                 format!("must be >= 0.5 (units of l0) so the band holds the wall-adjacent column, got {band}"),
             ));
         }

@@ -429,7 +429,11 @@ impl Scene {
         let mut names = HashSet::new();
         let end = self.numerics.end_time;
         for (i, probe) in self.probes.iter().enumerate() {
-            let key = |field: &str| format!("probes[{i}].{field}");
+            let at = ProbeCheck {
+                scene: self,
+                v,
+                index: i,
+            };
             let name = probe.name();
             let ok = !name.is_empty()
                 && name != "global"
@@ -438,28 +442,28 @@ impl Scene {
                     .chars()
                     .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-'));
             if !ok {
-                return Err(v.error(
-                    key("name"),
+                return Err(at.error(
+                    "name",
                     format!(
                         "{name:?} must be non-empty, use only letters, digits, `_` and `-` (it is a file name), and not be `global` or `summary`"
                     ),
                 ));
             }
             if !names.insert(name.to_owned()) {
-                return Err(v.error(
-                    key("name"),
+                return Err(at.error(
+                    "name",
                     format!("{name:?} is used by an earlier probe; names must be distinct (they name the CSV files)"),
                 ));
             }
             for &t in probe.times() {
                 if !(t.is_finite() && (0.0..=end).contains(&t)) {
-                    return Err(v.error(
-                        key("times"),
+                    return Err(at.error(
+                        "times",
                         format!("time {t} s is outside the run 0..{end} s (numerics.end_time)"),
                     ));
                 }
             }
-            probe.check(self, v, &key)?;
+            probe.check(&at)?;
         }
         Ok(())
     }
@@ -477,14 +481,31 @@ fn scene_key(e: &ConfigError) -> String {
     }
 }
 
+/// What the checks of one probe see: the scene, and the probe's place in
+/// its `probes` list (which names the keys of its errors).
+pub(crate) struct ProbeCheck<'a> {
+    /// The scene of the probe.
+    pub(crate) scene: &'a Scene,
+    v: &'a Validator,
+    index: usize,
+}
+
+impl ProbeCheck<'_> {
+    /// The error of `field` of this probe's table, `probes[i].field`.
+    pub(crate) fn error(&self, field: &str, message: String) -> SceneError {
+        self.v
+            .error(format!("probes[{}].{field}", self.index), message)
+    }
+}
+
 /// Collects the warnings of a validation and builds its errors.
-pub(crate) struct Validator {
+struct Validator {
     file: String,
     warnings: Vec<Warning>,
 }
 
 impl Validator {
-    pub(crate) fn error(&self, key: impl Into<String>, message: String) -> SceneError {
+    fn error(&self, key: impl Into<String>, message: String) -> SceneError {
         SceneError::Invalid {
             file: self.file.clone(),
             key: key.into(),

@@ -108,7 +108,7 @@ pub enum Preconditioner {
     Jacobi,
     /// One V(1,1) cycle of smoothed-aggregation algebraic multigrid
     /// (Vaněk, Mandel & Brezina 1996), rebuilt for every solve; see
-    /// `amg.rs`. Iterations stay about flat as N grows. The default: faster
+    /// `linsolve/amg.rs`. Iterations stay about flat as N grows. The default: faster
     /// than Jacobi from 2 k particles up (reports/performance.md).
     #[default]
     SmoothedAggregation,
