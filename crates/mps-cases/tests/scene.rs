@@ -518,3 +518,77 @@ fn tank_faces_are_on_by_default_at_the_wall_rows_and_can_be_switched_off() {
     let off = with(&["numerics.wall_faces=false"]);
     assert_eq!(off.solver_config().walls, None);
 }
+
+/// One probe table of each kind, every optional field given.
+const ALL_PROBES: &str = r#"
+[[probes]]
+kind = "crest"
+name = "c"
+window = 2
+times = [0.25]
+[[probes]]
+kind = "runup"
+name = "r"
+wall = "right"
+band = 2.0
+[[probes]]
+kind = "profile"
+name = "p"
+times = [0.25]
+[[probes]]
+kind = "pressure"
+name = "bed"
+point = [1.0, 0.0]
+radius = 3.0
+estimator = "linear_fit"
+average = [0.1, 0.4]
+[[probes]]
+kind = "surge_front"
+name = "f"
+times = [0.25]
+"#;
+
+#[test]
+fn probe_tables_serialise_as_written_with_the_kind_tag() {
+    let text = format!("{BASE}{ALL_PROBES}");
+    let input: toml::Table = toml::from_str(&text).unwrap();
+    let s = Scene::from_toml_str(&text).unwrap();
+    let written = toml::Table::try_from(&s).unwrap();
+    assert_eq!(written["probes"], input["probes"]);
+}
+
+#[test]
+fn unknown_probe_kinds_keys_and_walls_are_errors_naming_them() {
+    for (table, named) in [
+        ("kind = \"wave_gauge\"\nname = \"g\"", "wave_gauge"),
+        ("kind = \"crest\"\nname = \"c\"\nwindoww = 3", "windoww"),
+        (
+            "kind = \"runup\"\nname = \"r\"\nwall = \"left\"\nradius = 2",
+            "radius",
+        ),
+        (
+            "kind = \"profile\"\nname = \"p\"\ntimes = [0.1]\nwindow = 2",
+            "window",
+        ),
+        (
+            "kind = \"pressure\"\nname = \"p\"\npoint = [1.0, 0.1]\nband = 2",
+            "band",
+        ),
+        (
+            "kind = \"surge_front\"\nname = \"f\"\nwall = \"left\"",
+            "wall",
+        ),
+        ("kind = \"runup\"\nname = \"r\"\nwall = \"top\"", "top"),
+    ] {
+        let text = format!("{BASE}\n[[probes]]\n{table}\n");
+        let err = Scene::from_toml_str(&text).unwrap_err().to_string();
+        assert!(err.contains(named), "{err}");
+    }
+    // An override of a probe's unknown key is refused by name as well.
+    let mut s = Scene::from_toml_str(&format!("{BASE}{ALL_PROBES}")).unwrap();
+    let err = s
+        .apply_override("probes.0.windoww=3")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("windoww"), "{err}");
+}
