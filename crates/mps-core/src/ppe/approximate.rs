@@ -255,7 +255,7 @@ impl PressureProjection for ApproximateProjection {
     /// Dummies carry no pressure in this projection (§2.1).
     fn extend_to_dummies(&self, _pressure: &mut [f64]) {}
 
-    /// The gradient of [`crate::SolverConfig::gradient`] (§3.4) over the
+    /// The gradient of [`crate::Method::gradient`] (§3.4) over the
     /// fluid and wall neighbours.
     fn velocity_correction(
         &self,
