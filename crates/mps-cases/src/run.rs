@@ -168,6 +168,9 @@ pub enum RunError {
         source: StepError,
         /// The output directory.
         out_dir: PathBuf,
+        /// What the run recorded up to the failed step (its summary says
+        /// how it stopped).
+        output: Box<RunOutput>,
     },
     /// Writing an output failed.
     #[error("scene `{scene}`: {source}")]
@@ -292,12 +295,7 @@ pub fn run_prepared(
             if write_vtp(&fail, runner.sim.time(), &runner.sim.particles).is_ok() {
                 runner.files.push("failure.vtp".into());
             }
-            Err(RunError::Step {
-                scene: name.clone(),
-                time,
-                source: error,
-                out_dir: out_dir.clone(),
-            })
+            Err(Failure::Step { time, error })
         }
         Err(Failure::Output(source)) => {
             summary.status = Status::Stopped {
@@ -305,10 +303,7 @@ pub fn run_prepared(
                 particle: None,
                 message: source.to_string(),
             };
-            Err(RunError::Output {
-                scene: name.clone(),
-                source,
-            })
+            Err(Failure::Output(source))
         }
     };
     let Runner {
@@ -322,11 +317,25 @@ pub fn run_prepared(
     files.push("summary.json".into());
     summary.files = files;
     write_summary(&out_dir, &summary).map_err(out_err)?;
-    result.map(|()| RunOutput {
+    let output = RunOutput {
         summary,
         global: global_rows,
         probes: probes.into_iter().map(|p| p.into_record()).collect(),
-    })
+    };
+    match result {
+        Ok(()) => Ok(output),
+        Err(Failure::Step { time, error }) => Err(RunError::Step {
+            scene: name,
+            time,
+            source: error,
+            out_dir,
+            output: Box::new(output),
+        }),
+        Err(Failure::Output(source)) => Err(RunError::Output {
+            scene: name,
+            source,
+        }),
+    }
 }
 
 fn step_and_particle(e: &StepError) -> (usize, Option<usize>) {

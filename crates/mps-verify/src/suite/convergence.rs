@@ -6,11 +6,12 @@
 //! [`render`] writes `convergence.md` and its plots from it.
 
 use super::runup::{self, RunupResult, STUDY_RATIO};
-use super::{scenes, solitary, Headlines, PageSummary, Suite};
+use super::{scenes, solitary, Headlines, Outcome, PageSummary, Suite};
 use crate::metrics::{grid_convergence, GridConvergence, MetricError};
 use crate::plot::{self, Axes, Series};
 use crate::reference::RunupData;
 use crate::report::{pct, sig, Table};
+use anyhow::Context as _;
 use mps_cases::Scene;
 
 /// One observable at the three spacings and what its study gives.
@@ -78,6 +79,8 @@ pub struct ConvergenceResult {
     pub spread: Option<f64>,
     /// Spacing of the run-up page's ensemble, m.
     pub runup_spacing: f64,
+    /// The channel run at the finest spacing (the stability page reports it).
+    pub finest_channel: Outcome,
 }
 
 /// The study of three values (coarse to fine) on a constant `ratio`;
@@ -107,6 +110,7 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
     let spread = runup.round_off_spread(STUDY_RATIO);
     let mut values: [Vec<Option<f64>>; 3] = Default::default();
     let mut costs = Vec::new();
+    let mut finest_channel = None;
     for &s in &sp {
         let tag = format!("{:05}", (s * 1e4).round() as i64);
         let o = suite.run(
@@ -129,7 +133,9 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
             runup_particle_steps: o.particle_steps(),
             channel_particle_steps: c.particle_steps(),
         });
+        finest_channel = Some(c);
     }
+    let finest_channel = finest_channel.context("no convergence spacing")?;
     let names = [
         format!("run-up R/h at H/h = {STUDY_RATIO}"),
         "crest x at t = 1 s (m)".to_string(),
@@ -161,6 +167,7 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         height,
         spread,
         runup_spacing: suite.profile.runup_spacing,
+        finest_channel,
     })
 }
 

@@ -13,7 +13,7 @@ pub mod still;
 pub mod tradeoff;
 
 use anyhow::Context as _;
-use mps_cases::run::{run, RunError, RunOptions, Summary};
+use mps_cases::run::{run, RunError, RunOptions, RunOutput, StepObserver, Summary};
 use mps_cases::Scene;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -109,13 +109,15 @@ pub struct Suite {
     pub cache: std::collections::HashMap<String, (Vec<String>, Outcome)>,
 }
 
-/// One scene run: its summary, or how it stopped.
-#[derive(Debug, Clone)]
+/// One scene run: what it recorded, and how it stopped if it did.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
     /// Label (also the run's directory name).
     pub label: String,
-    /// The summary of a completed run.
-    pub summary: Option<Summary>,
+    /// The summary and every series, typed: of the whole run if it
+    /// completed, up to the failed step if a step failed; None if the run
+    /// was refused before its first step.
+    pub output: Option<RunOutput>,
     /// Why it stopped (validation or a failed step), if it did.
     pub error: Option<String>,
     /// The run's output directory.
@@ -125,20 +127,26 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// The summary, or an error saying why there is none.
-    pub fn completed(&self) -> anyhow::Result<&Summary> {
-        self.summary.as_ref().ok_or_else(|| {
-            anyhow::anyhow!(
+    /// The output of a completed run, or an error saying why it stopped.
+    pub fn completed(&self) -> anyhow::Result<&RunOutput> {
+        match (&self.output, &self.error) {
+            (Some(output), None) => Ok(output),
+            _ => Err(anyhow::anyhow!(
                 "run `{}` stopped: {}",
                 self.label,
                 self.error.as_deref().unwrap_or("?")
-            )
-        })
+            )),
+        }
+    }
+
+    /// The summary of a completed run.
+    pub fn summary(&self) -> Option<&Summary> {
+        self.completed().ok().map(|o| &o.summary)
     }
 
     /// Particle-steps (all particles × steps): the cost measure of the reports.
     pub fn particle_steps(&self) -> Option<f64> {
-        self.summary.as_ref().map(|s| {
+        self.summary().map(|s| {
             let c = s.particles;
             ((c.fluid + c.wall + c.dummy) * s.steps) as f64
         })
@@ -155,57 +163,83 @@ impl Suite {
         base: &str,
         overrides: &[String],
     ) -> anyhow::Result<Outcome> {
-        let mut all = vec![format!("name=\"{label}\"")];
-        all.extend_from_slice(overrides);
+        let all = settings(label, overrides);
         if let Some((ov, o)) = self.cache.get(label) {
             anyhow::ensure!(ov == &all, "run label `{label}` reused with other settings");
             return Ok(o.clone());
         }
-        let o = self.run_uncached(label, base, &all)?;
+        let o = self.run_uncached(label, base, &all, None)?;
         self.cache.insert(label.to_string(), (all, o.clone()));
         Ok(o)
     }
 
-    fn run_uncached(&mut self, label: &str, base: &str, all: &[String]) -> anyhow::Result<Outcome> {
+    /// Like [`run`](Self::run), calling `observer` after every accepted
+    /// step (to read the particle state during the run). The label must be
+    /// new: a cached run would not call it.
+    pub fn run_observed(
+        &mut self,
+        label: &str,
+        base: &str,
+        overrides: &[String],
+        observer: StepObserver<'_>,
+    ) -> anyhow::Result<Outcome> {
+        anyhow::ensure!(
+            !self.cache.contains_key(label),
+            "run `{label}` has already run: its steps cannot be observed again"
+        );
+        let all = settings(label, overrides);
+        let o = self.run_uncached(label, base, &all, Some(observer))?;
+        self.cache.insert(label.to_string(), (all, o.clone()));
+        Ok(o)
+    }
+
+    fn run_uncached(
+        &mut self,
+        label: &str,
+        base: &str,
+        all: &[String],
+        observer: Option<StepObserver<'_>>,
+    ) -> anyhow::Result<Outcome> {
         let dir = self.work.join(label);
         (self.log)(&format!("[{}] {label}", self.profile.name));
         let start = Instant::now();
+        let outcome = |output, error, wall_s| Outcome {
+            label: label.into(),
+            output,
+            error,
+            dir: dir.clone(),
+            wall_s,
+        };
         let scene = match Scene::from_toml_str_with(base, all, None) {
             Ok(s) => s,
             Err(e) => {
-                return Ok(Outcome {
-                    label: label.into(),
-                    summary: None,
-                    error: Some(format!("refused by validation: {e}")),
-                    dir,
-                    wall_s: 0.0,
-                })
+                return Ok(outcome(
+                    None,
+                    Some(format!("refused by validation: {e}")),
+                    0.0,
+                ))
             }
         };
         let result = run(
             &scene,
             RunOptions {
                 out_dir: Some(dir.clone()),
+                observer,
                 ..RunOptions::default()
             },
         );
         let wall_s = start.elapsed().as_secs_f64();
         match result {
-            Ok(output) => Ok(Outcome {
-                label: label.into(),
-                summary: Some(output.summary),
-                error: None,
-                dir,
-                wall_s,
-            }),
-            Err(e @ (RunError::Scene(_) | RunError::Config { .. } | RunError::Step { .. })) => {
-                Ok(Outcome {
-                    label: label.into(),
-                    summary: None,
-                    error: Some(e.to_string()),
-                    dir,
-                    wall_s,
-                })
+            Ok(output) => Ok(outcome(Some(output), None, wall_s)),
+            Err(e @ RunError::Step { .. }) => {
+                let error = e.to_string();
+                let RunError::Step { output, .. } = e else {
+                    unreachable!("matched as a failed step")
+                };
+                Ok(outcome(Some(*output), Some(error), wall_s))
+            }
+            Err(e @ (RunError::Scene(_) | RunError::Config { .. })) => {
+                Ok(outcome(None, Some(e.to_string()), wall_s))
             }
             Err(e) => Err(e).with_context(|| format!("run `{label}`")),
         }
@@ -215,6 +249,13 @@ impl Suite {
     pub fn page(&self, name: &str) -> PathBuf {
         self.reports.join(name)
     }
+}
+
+/// The settings of a run labelled `label`: its name, then `overrides`.
+fn settings(label: &str, overrides: &[String]) -> Vec<String> {
+    let mut all = vec![format!("name=\"{label}\"")];
+    all.extend_from_slice(overrides);
+    all
 }
 
 /// The workspace root (this crate lives in crates/mps-verify).
@@ -239,35 +280,6 @@ pub fn workspace_relative(path: &Path) -> String {
 /// its root (run errors name their output folder).
 pub fn without_workspace_root(text: &str) -> String {
     text.replace(&format!("{}/", workspace_root().display()), "")
-}
-
-/// Reads named numeric columns of a CSV written by the runs (`#` comments).
-pub fn read_columns(path: &Path, names: &[&str]) -> anyhow::Result<Vec<Vec<f64>>> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .from_path(path)
-        .with_context(|| format!("reading {}", path.display()))?;
-    let headers = rdr.headers()?.clone();
-    let idx: Vec<usize> = names
-        .iter()
-        .map(|n| {
-            headers.iter().position(|h| h == *n).ok_or_else(|| {
-                anyhow::anyhow!("{}: no column `{n}` (has {:?})", path.display(), headers)
-            })
-        })
-        .collect::<anyhow::Result<_>>()?;
-    let mut cols = vec![Vec::new(); names.len()];
-    for rec in rdr.records() {
-        let rec = rec?;
-        for (c, &i) in idx.iter().enumerate() {
-            cols[c].push(
-                rec[i]
-                    .parse::<f64>()
-                    .with_context(|| format!("{}: `{}`", path.display(), &rec[i]))?,
-            );
-        }
-    }
-    Ok(cols)
 }
 
 /// The headline numbers of every case, for the index page and the snapshot test.
@@ -318,11 +330,12 @@ pub fn run_all(suite: &mut Suite) -> anyhow::Result<Headlines> {
     let st = still::compute(suite)?;
     let st = still::render(&st, suite, &mut h)?;
     // The convergence page compares grid differences with the run-up page's round-off spread.
-    let cv = convergence::compute(suite, &runup)?;
-    let cv = convergence::render(&cv, suite, &mut h)?;
+    let conv = convergence::compute(suite, &runup)?;
+    let cv = convergence::render(&conv, suite, &mut h)?;
     let tr = tradeoff::compute(suite)?;
     let tr = tradeoff::render(&tr, suite, &mut h)?;
-    let sb = stability::compute(suite)?;
+    // The stability matrix reports the convergence study's finest channel run.
+    let sb = stability::compute(suite, &conv.finest_channel)?;
     let sb = stability::render(&sb, suite, &mut h)?;
     let pages = [sol, ru, st, cv, tr, sb];
     write_index(suite, &h, &pages, t0.elapsed().as_secs_f64())?;

@@ -118,6 +118,7 @@ fn spread(row: &[Option<f64>]) -> Option<f64> {
 /// Maximum run-up R/h of a completed run-up run.
 pub fn max_runup(o: &Outcome) -> anyhow::Result<f64> {
     o.completed()?
+        .summary
         .probes
         .iter()
         .find_map(|p| match p {

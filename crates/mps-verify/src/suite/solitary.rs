@@ -3,20 +3,20 @@
 //! and height against theory, free-surface profiles, the pressure field at
 //! 0.81 s.
 //!
-//! [`compute`] reads the runs back and re-runs two of them to the pressure
-//! snapshot ([`pressure_snapshot`]), returning a [`SolitaryResult`];
-//! [`render`] writes `solitary.md` and its plots from it.
+//! [`compute`] runs the four variants, taking the pressure snapshot
+//! ([`pressure_snapshot`]) of two of them during the run, and returns a
+//! [`SolitaryResult`]; [`render`] writes `solitary.md` and its plots from it.
 
 use super::{scenes, Headlines, Outcome, PageSummary, Suite};
 use crate::plot::{self, Axes, Series};
 use crate::report::{pct, sig, Table};
 use crate::theory;
 use anyhow::Context as _;
-use mps_cases::run::ProbeSummary;
+use mps_cases::run::{ProbeRecord, ProbeSummary};
 use mps_cases::scene::InitialCondition;
 use mps_cases::solitary::SolitaryWave;
 use mps_cases::Scene;
-use mps_core::{Kind, Simulation};
+use mps_core::{Kind, Simulation, StepRecord};
 
 /// The times of the profiles and the crest table (docs/method.md §7.2), s.
 pub const TIMES: [f64; 4] = [0.24, 0.51, 0.75, 1.0];
@@ -33,8 +33,9 @@ pub fn wave_of(scene: &Scene) -> anyhow::Result<(f64, f64, f64, f64)> {
 
 /// Crest (time, x, height) at the listed times of the run's crest probe.
 pub fn crest_track(o: &Outcome) -> anyhow::Result<Vec<(f64, f64, f64)>> {
-    let s = o.completed()?;
-    s.probes
+    o.completed()?
+        .summary
+        .probes
         .iter()
         .find_map(|p| match p {
             ProbeSummary::Crest { at, .. } => {
@@ -61,14 +62,15 @@ pub fn crest_errors(o: &Outcome, scene: &Scene) -> anyhow::Result<(f64, f64)> {
 pub const FIT_WINDOW: (f64, f64) = (0.2, 1.0);
 
 /// Celerity from a least-squares line through the crest track x(t) in
-/// [`FIT_WINDOW`] (the crest probe's CSV, every sampled step), m/s.
+/// [`FIT_WINDOW`] (the crest probe's series, every sampled step), m/s.
 pub fn fitted_celerity(o: &Outcome) -> anyhow::Result<f64> {
-    let cols = super::read_columns(&o.dir.join("crest.csv"), &["time_s", "crest_x_m"])?;
-    let (ts, xs): (Vec<f64>, Vec<f64>) = cols[0]
+    let Some(ProbeRecord::Crest { samples, .. }) = o.completed()?.probe("crest") else {
+        anyhow::bail!("run `{}` has no crest probe `crest`", o.label);
+    };
+    let (ts, xs): (Vec<f64>, Vec<f64>) = samples
         .iter()
-        .zip(&cols[1])
-        .filter(|(t, x)| **t >= FIT_WINDOW.0 && **t <= FIT_WINDOW.1 && x.is_finite())
-        .map(|(t, x)| (*t, *x))
+        .filter(|c| c.time >= FIT_WINDOW.0 && c.time <= FIT_WINDOW.1 && c.x.is_finite())
+        .map(|c| (c.time, c.x))
         .unzip();
     let line = crate::metrics::polyfit(&ts, &xs, 1)?;
     Ok(line[1])
@@ -201,7 +203,8 @@ pub struct SolitaryResult {
 /// Time of the pressure snapshots, s.
 pub const PRESSURE_TIME: f64 = 0.81;
 
-/// Reads back the four runs and re-runs the first two to [`PRESSURE_TIME`].
+/// Runs the four variants, taking the pressure snapshot of the first two at
+/// [`PRESSURE_TIME`] during the run.
 pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
     let spacing = suite.profile.channel_spacing;
     let base_scene = Scene::from_toml_str_with(
@@ -217,7 +220,28 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
         ov.extend(v.overrides.iter().cloned());
         let scene = Scene::from_toml_str_with(scenes::CHANNEL, &ov, None)?;
         let wave = Wave::of(&scene)?;
-        let o = suite.run(v.label, scenes::CHANNEL, &ov)?;
+        let o = if k < 2 {
+            let mut snapshot = None;
+            let mut observe = |sim: &Simulation, _: &StepRecord| {
+                // The first accepted step reaching the time.
+                if snapshot.is_none() && sim.time() >= PRESSURE_TIME {
+                    snapshot = Some(pressure_snapshot(sim));
+                }
+            };
+            let o = suite.run_observed(v.label, scenes::CHANNEL, &ov, &mut observe)?;
+            pressure.push(snapshot.ok_or_else(|| {
+                format!(
+                    "run `{}` stopped before t = {PRESSURE_TIME} s: {}",
+                    o.label,
+                    o.error
+                        .as_deref()
+                        .map_or(String::new(), super::without_workspace_root)
+                )
+            }));
+            o
+        } else {
+            suite.run(v.label, scenes::CHANNEL, &ov)?
+        };
         let track = crest_track(&o).map_err(|e| e.to_string());
         let figures = match track {
             Ok(_) => {
@@ -230,14 +254,11 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
             }
             Err(_) => None,
         };
-        let profiles = if k < 2 && o.summary.is_some() {
+        let profiles = if k < 2 && o.summary().is_some() {
             profiles(&o)?
         } else {
             vec![]
         };
-        if k < 2 {
-            pressure.push(scene);
-        }
         runs.push(ChannelRun {
             label: v.label,
             title: v.title,
@@ -247,10 +268,6 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
             profiles,
         });
     }
-    let pressure = pressure
-        .iter()
-        .map(|scene| pressure_snapshot(scene, PRESSURE_TIME).map_err(|e| e.to_string()))
-        .collect();
     Ok(SolitaryResult {
         spacing,
         wave,
@@ -262,19 +279,17 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
 
 /// The run's free-surface profiles at [`TIMES`]: (t, (x, η) points).
 fn profiles(o: &Outcome) -> anyhow::Result<Vec<Profile>> {
+    let Some(ProbeRecord::Profile { profiles, .. }) = o.completed()?.probe("profile") else {
+        anyhow::bail!("run `{}` has no profile probe `profile`", o.label);
+    };
     TIMES
         .iter()
         .map(|&t| {
-            let path = o.dir.join(format!("profile_t{t:.4}.csv"));
-            let cols = super::read_columns(&path, &["x_m", "eta_m"])?;
-            Ok((
-                t,
-                cols[0]
-                    .iter()
-                    .copied()
-                    .zip(cols[1].iter().copied())
-                    .collect(),
-            ))
+            let at = profiles
+                .iter()
+                .find(|p| (p.time - t).abs() < 1e-9)
+                .with_context(|| format!("run `{}` has no profile at t = {t} s", o.label))?;
+            Ok((t, at.points.iter().map(|pt| (pt.x, pt.eta)).collect()))
         })
         .collect()
 }
@@ -497,14 +512,9 @@ fn plot_pressure(s: &PressureSnapshot, path: &std::path::Path, title: &str) -> a
     Ok(())
 }
 
-/// Steps the scene to `time` and returns its pressure field with the RMS
+/// The pressure field of the simulation's current state, with the RMS
 /// deviation of fluid pressures from their neighbours' mean (Pa).
-pub fn pressure_snapshot(scene: &Scene, time: f64) -> anyhow::Result<PressureSnapshot> {
-    let (particles, cfg) = scene.build()?;
-    let mut sim = Simulation::new(particles, cfg)?;
-    while sim.time() < time {
-        sim.step()?;
-    }
+pub fn pressure_snapshot(sim: &Simulation) -> PressureSnapshot {
     let p = &sim.particles;
     let idx: Vec<usize> = (0..p.len())
         .filter(|&i| p.kind[i] != Kind::Dummy && p.pos[i].x > -1e-9)
@@ -530,13 +540,13 @@ pub fn pressure_snapshot(scene: &Scene, time: f64) -> anyhow::Result<PressureSna
             n += 1;
         }
     }
-    Ok(PressureSnapshot {
+    PressureSnapshot {
         time: sim.time(),
         xs,
         ys,
         ps,
         roughness: (s2 / n.max(1) as f64).sqrt(),
-    })
+    }
 }
 
 #[cfg(test)]

@@ -8,8 +8,9 @@
 use super::runup::{self, STUDY_RATIO};
 use super::{scenes, Headlines, Outcome, PageSummary, Suite};
 use crate::report::{pct, sig, Table};
+use mps_cases::probe::GlobalSample;
 
-/// Figures read back from a run's `global.csv` (also for stopped runs).
+/// Energy figures of a run's global series (also of a stopped run).
 #[derive(Debug, Clone, Copy)]
 pub struct Energy {
     /// Fluid particles at the first and the last row.
@@ -22,25 +23,18 @@ pub struct Energy {
     pub last_time: f64,
 }
 
-/// Reads `global.csv` of a run.
-pub fn energy(o: &Outcome) -> anyhow::Result<Energy> {
-    let c = super::read_columns(
-        &o.dir.join("global.csv"),
-        &[
-            "time_s",
-            "fluid",
-            "kinetic_energy_J/m",
-            "potential_energy_J/m",
-        ],
-    )?;
-    let n = c[0].len();
-    anyhow::ensure!(n > 0, "global.csv of `{}` has no rows", o.label);
-    Ok(Energy {
-        fluid: (c[1][0], c[1][n - 1]),
-        total: (c[2][0] + c[3][0], c[2][n - 1] + c[3][n - 1]),
-        kinetic_max: c[2].iter().copied().fold(0.0, f64::max),
-        last_time: c[0][n - 1],
-    })
+impl Energy {
+    /// The figures of the rows of `global.csv`; None without rows.
+    pub fn of(rows: &[GlobalSample]) -> Option<Self> {
+        let (first, last) = (rows.first()?, rows.last()?);
+        let total = |r: &GlobalSample| r.kinetic_energy + r.potential_energy;
+        Some(Energy {
+            fluid: (first.counts.fluid as f64, last.counts.fluid as f64),
+            total: (total(first), total(last)),
+            kinetic_max: rows.iter().map(|r| r.kinetic_energy).fold(0.0, f64::max),
+            last_time: last.time,
+        })
+    }
 }
 
 /// Whether any CSV of the run holds a NaN or an infinity (a bug if so).
@@ -76,6 +70,9 @@ pub struct Case {
     /// Scene overrides.
     pub overrides: Vec<String>,
 }
+
+/// The case of [`cases`] that is the convergence study's finest channel run.
+pub const FINEST_CHANNEL: usize = 3;
 
 /// The cases of the matrix for the suite's profile.
 pub fn cases(suite: &Suite) -> anyhow::Result<Vec<Case>> {
@@ -135,7 +132,7 @@ pub fn cases(suite: &Suite) -> anyhow::Result<Vec<Case>> {
         .enumerate()
         .map(|(k, (name, base, overrides))| Case {
             // The finest channel run is the convergence study's: reuse it.
-            label: if k == 3 {
+            label: if k == FINEST_CHANNEL {
                 format!("conv_channel_{:05}", (fine * 1e4).round() as i64)
             } else {
                 format!("stab_{k:02}")
@@ -154,7 +151,7 @@ pub struct CaseResult {
     pub name: String,
     /// Why the run stopped, if it did (paths relative to the workspace).
     pub stopped: Option<String>,
-    /// Its energy figures, if `global.csv` could be read.
+    /// Its energy figures, if the run recorded its global series.
     pub energy: Option<Energy>,
     /// Whether a result file holds a non-finite value.
     pub non_finite: bool,
@@ -178,17 +175,28 @@ impl StabilityResult {
     }
 }
 
-/// Runs the matrix.
-pub fn compute(suite: &mut Suite) -> anyhow::Result<StabilityResult> {
+/// Runs the matrix; `finest_channel` is the convergence study's channel run
+/// at its finest spacing, the matrix's case [`FINEST_CHANNEL`].
+pub fn compute(suite: &mut Suite, finest_channel: &Outcome) -> anyhow::Result<StabilityResult> {
     let mut out = Vec::new();
-    for c in cases(suite)? {
-        let o = suite.run(&c.label, c.base, &c.overrides)?;
+    for (k, c) in cases(suite)?.into_iter().enumerate() {
+        let o = if k == FINEST_CHANNEL {
+            anyhow::ensure!(
+                finest_channel.label == c.label,
+                "the stability matrix expects the convergence run `{}`, got `{}`",
+                c.label,
+                finest_channel.label
+            );
+            finest_channel.clone()
+        } else {
+            suite.run(&c.label, c.base, &c.overrides)?
+        };
         out.push(CaseResult {
             name: c.name,
             stopped: o.error.as_deref().map(super::without_workspace_root),
-            energy: energy(&o).ok(),
+            energy: o.output.as_ref().and_then(|r| Energy::of(&r.global)),
             non_finite: has_non_finite(&o),
-            wall_contacts: o.summary.as_ref().map(|s| s.global.wall_contacts_total),
+            wall_contacts: o.summary().map(|s| s.global.wall_contacts_total),
         });
     }
     Ok(StabilityResult { cases: out })

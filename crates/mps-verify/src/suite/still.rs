@@ -2,16 +2,16 @@
 //! ρ g z, the bottom-pressure error and its time history, the pressure
 //! noise, and the spurious kinetic energy.
 //!
-//! [`compute`] runs the PPE variants ([`still_water`] steps the simulation
-//! itself, to read the bed's pressures every step) and returns a
+//! [`compute`] runs the PPE variants ([`still_water`] watches every step of
+//! the run, [`StillRecorder`], to read the bed's pressures) and returns a
 //! [`StillResult`]; [`render`] writes `still_water.md` and its plots.
 
 use super::{scenes, Headlines, PageSummary, Suite};
 use crate::plot::{self, Axes, LegendPosition, Series};
 use crate::report::{pct, sig, Table};
+use anyhow::Context as _;
 use mps_cases::Scene;
-use mps_core::{Kind, Simulation};
-use std::time::Instant;
+use mps_core::{Kind, Simulation, StepRecord};
 
 /// Figures of one still-water run.
 #[derive(Debug, Clone)]
@@ -76,12 +76,66 @@ pub fn window_mean(series: &[(f64, f64)], from: f64, to: f64) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
-/// Runs still water at h/l0 = `per_depth` to `end` s with scene overrides `extra`.
-pub fn still_water(per_depth: f64, end: f64, extra: &[&str]) -> anyhow::Result<StillFigures> {
+/// What [`still_water`] reads from the simulation after every step.
+pub struct StillRecorder {
+    /// Bed wall particles in the middle half of the tank.
+    bottom: Vec<usize>,
+    /// ρ g h, Pa.
+    rho_g_h: f64,
+    /// Still-water depth h, m.
+    depth: f64,
+    /// End time of the run, s.
+    end: f64,
+    /// (t, mean bed pressure / ρ g h) after every step.
+    history: Vec<(f64, f64)>,
+    /// (t, kinetic energy in J/m) after every step.
+    kinetic: Vec<(f64, f64)>,
+    /// Largest rise of a fluid particle above h over the second half, m.
+    rise: f64,
+    /// Fluid particles and the (depth, p / ρ g h) profile after the last step.
+    last: Option<(usize, Vec<(f64, f64)>)>,
+}
+
+impl StillRecorder {
+    /// Records the step `rec` that left the simulation `sim`.
+    pub fn observe(&mut self, sim: &Simulation, rec: &StepRecord) {
+        let p = &sim.particles;
+        let pb = self.bottom.iter().map(|&i| p.pressure[i]).sum::<f64>() / self.bottom.len() as f64;
+        self.history.push((rec.time, pb / self.rho_g_h));
+        self.kinetic.push((rec.time, rec.kinetic_energy));
+        if rec.time >= 0.5 * self.end {
+            let depth = self.depth;
+            self.rise = p
+                .fluid_indices()
+                .map(|i| p.pos[i].y - depth)
+                .fold(self.rise, f64::max);
+        }
+        // The run stops after the first step reaching the end time.
+        if sim.time() >= self.end {
+            let profile = (0..p.len())
+                .filter(|&i| p.kind[i] != Kind::Dummy && p.pos[i].y < self.depth + 1e-9)
+                .map(|i| (self.depth - p.pos[i].y, p.pressure[i] / self.rho_g_h))
+                .collect();
+            self.last = Some((p.count(Kind::Fluid), profile));
+        }
+    }
+}
+
+/// Runs still water at h/l0 = `per_depth` to `end` s with scene overrides
+/// `extra` as the suite's run `label`.
+pub fn still_water(
+    suite: &mut Suite,
+    label: &str,
+    per_depth: f64,
+    end: f64,
+    extra: &[&str],
+) -> anyhow::Result<StillFigures> {
     let spacing = 0.5 / per_depth;
     let mut ov = vec![
         format!("numerics.particle_spacing={spacing}"),
         format!("numerics.end_time={end}"),
+        // The page plots the CSV series, not the particles.
+        "output.snapshot_interval=0".to_string(),
     ];
     ov.extend(extra.iter().map(|e| e.to_string()));
     let scene = Scene::from_toml_str_with(scenes::STILL, &ov, None)?;
@@ -102,24 +156,28 @@ pub fn still_water(per_depth: f64, end: f64, extra: &[&str]) -> anyhow::Result<S
     );
     let fluid0 = particles.count(Kind::Fluid);
     let n = particles.len();
-    let mut sim = Simulation::new(particles, cfg)?;
-    let start = Instant::now();
-    let (mut history, mut kinetic) = (Vec::new(), Vec::new());
-    let mut rise: f64 = 0.0;
-    while sim.time() < end {
-        let rec = sim.step()?;
-        let p = &sim.particles;
-        let pb = bottom.iter().map(|&i| p.pressure[i]).sum::<f64>() / bottom.len() as f64;
-        history.push((rec.time, pb / rho_g_h));
-        kinetic.push((rec.time, rec.kinetic_energy));
-        if rec.time >= 0.5 * end {
-            rise = p
-                .fluid_indices()
-                .map(|i| p.pos[i].y - depth)
-                .fold(rise, f64::max);
-        }
-    }
-    let wall = start.elapsed().as_secs_f64();
+    let mut recorder = StillRecorder {
+        bottom,
+        rho_g_h,
+        depth,
+        end,
+        history: Vec::new(),
+        kinetic: Vec::new(),
+        rise: 0.0,
+        last: None,
+    };
+    let o = suite.run_observed(label, scenes::STILL, &ov, &mut |sim, rec| {
+        recorder.observe(sim, rec)
+    })?;
+    let steps = o.completed()?.summary.steps;
+    let StillRecorder {
+        history,
+        kinetic,
+        rise,
+        last,
+        ..
+    } = recorder;
+    let (fluid_end, profile) = last.context("the run ended before its end time")?;
     let window: Vec<f64> = history
         .iter()
         .filter(|(t, _)| *t >= 0.5 * end)
@@ -127,18 +185,13 @@ pub fn still_water(per_depth: f64, end: f64, extra: &[&str]) -> anyhow::Result<S
         .collect();
     let (mean, std) = mean_and_std(&window);
     let quarter = |a: f64, b: f64| window_mean(&kinetic, a * end, b * end);
-    let p = &sim.particles;
-    let profile = (0..p.len())
-        .filter(|&i| p.kind[i] != Kind::Dummy && p.pos[i].y < depth + 1e-9)
-        .map(|i| (depth - p.pos[i].y, p.pressure[i] / rho_g_h))
-        .collect();
     Ok(StillFigures {
         bottom_ratio: mean,
         noise: std,
         kinetic_quarters: (quarter(0.5, 0.75), quarter(0.75, 1.0 + 1e-9)),
         surface_rise: rise / spacing,
-        fluid: (fluid0, p.count(Kind::Fluid)),
-        cost: (sim.steps(), wall, n),
+        fluid: (fluid0, fluid_end),
+        cost: (steps, o.wall_s, n),
         history,
         kinetic,
         profile,
@@ -199,12 +252,13 @@ pub struct StillResult {
 pub fn compute(suite: &mut Suite) -> anyhow::Result<StillResult> {
     let (per_depth, end) = (suite.profile.still_per_depth, suite.profile.still_end);
     let mut figures = Vec::new();
-    for (name, _, extra) in VARIANTS {
+    for (name, tag, extra) in VARIANTS {
         (suite.log)(&format!(
             "[{}] still water h/l0 = {per_depth}, {end} s, {name}",
             suite.profile.name
         ));
-        figures.push((name, still_water(per_depth, end, extra)?));
+        let label = format!("still_{tag}");
+        figures.push((name, still_water(suite, &label, per_depth, end, extra)?));
     }
     Ok(StillResult {
         per_depth,
