@@ -292,4 +292,34 @@ mod tests {
         };
         assert_eq!(r.counts(), (2, 1, 1));
     }
+
+    #[test]
+    fn energy_figures_take_the_first_and_last_rows_and_the_largest_kinetic_energy() {
+        let row =
+            |time: f64, fluid: usize, kinetic_energy: f64, potential_energy: f64| GlobalSample {
+                time,
+                counts: mps_cases::probe::Counts {
+                    fluid,
+                    ..Default::default()
+                },
+                surface: 0,
+                kinetic_energy,
+                potential_energy,
+                max_speed: 0.0,
+                dt: 0.0,
+                courant: 0.0,
+                ppe_iterations: 0,
+            };
+        assert!(Energy::of(&[]).is_none());
+        let e = Energy::of(&[
+            row(0.0, 10, 1.0, 5.0),
+            row(0.5, 9, 4.0, 2.0),
+            row(1.0, 8, 2.0, 3.0),
+        ])
+        .expect("rows");
+        assert_eq!(e.fluid, (10.0, 8.0));
+        assert_eq!(e.total, (6.0, 5.0));
+        assert_eq!(e.kinetic_max, 4.0);
+        assert_eq!(e.last_time, 1.0);
+    }
 }
