@@ -44,7 +44,8 @@ use mps_core::{Bounds, Method, Particles, SolverConfig, TankWalls, TimeStep, Val
 use serde::{Deserialize, Serialize};
 
 pub use crate::probe::{
-    CrestSpec, PressureEstimator, PressureSpec, ProfileSpec, RunupSpec, SurgeFrontSpec,
+    CrestSpec, GaugeSpec, PressureEstimator, PressureSpec, ProfileSpec, RunupSpec, SurfaceMethod,
+    SurgeFrontSpec,
 };
 use crate::solitary::SolitaryWave;
 
@@ -245,6 +246,8 @@ pub enum ProbeSpec {
     Pressure(PressureSpec),
     /// Leading edge of the main fluid body.
     SurgeFront(SurgeFrontSpec),
+    /// Water-surface elevation η(t) at fixed x: wave gauges.
+    Gauge(GaugeSpec),
 }
 
 impl ProbeSpec {
@@ -256,6 +259,7 @@ impl ProbeSpec {
             ProbeSpec::Profile(s) => &s.name,
             ProbeSpec::Pressure(s) => &s.name,
             ProbeSpec::SurgeFront(s) => &s.name,
+            ProbeSpec::Gauge(s) => &s.name,
         }
     }
 
@@ -265,7 +269,7 @@ impl ProbeSpec {
             ProbeSpec::Crest(s) => &s.times,
             ProbeSpec::Profile(s) => &s.times,
             ProbeSpec::SurgeFront(s) => &s.times,
-            ProbeSpec::Runup(_) | ProbeSpec::Pressure(_) => &[],
+            ProbeSpec::Runup(_) | ProbeSpec::Pressure(_) | ProbeSpec::Gauge(_) => &[],
         }
     }
 }

@@ -53,6 +53,11 @@ kind = "surge_front"
 name = "front"
 times = [0.03]
 
+[[probes]]
+kind = "gauge"
+name = "gauges"
+x = [1.0, 1.5, 2.0]
+
 [output]
 sample_interval = 0.02
 snapshot_interval = 0.03
@@ -247,7 +252,10 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
         .collect();
     assert_eq!(g, typed);
     let names: Vec<&str> = observed.probes.iter().map(|p| p.name()).collect();
-    assert_eq!(names, ["crest", "profile", "runup", "bed", "front"]);
+    assert_eq!(
+        names,
+        ["crest", "profile", "runup", "bed", "front", "gauges"]
+    );
     for record in &observed.probes {
         let name = record.name();
         let csv = |header: &[&str]| rows(&out.join(format!("{name}.csv")), header);
@@ -276,6 +284,13 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
             ProbeRecord::SurgeFront { samples, .. } => {
                 let typed: Vec<Vec<f64>> = samples.iter().map(|f| vec![f.time, f.x]).collect();
                 assert_eq!(csv(&["time_s", "front_x_m"]), typed);
+            }
+            ProbeRecord::Gauge { samples, .. } => {
+                let typed: Vec<Vec<f64>> = samples
+                    .iter()
+                    .map(|g| [vec![g.time], g.eta.clone()].concat())
+                    .collect();
+                assert_eq!(csv(&["time_s", "eta_1_m", "eta_2_m", "eta_3_m"]), typed);
             }
             ProbeRecord::Profile { profiles, .. } => {
                 let times: Vec<f64> = profiles.iter().map(|p| p.time).collect();

@@ -400,8 +400,14 @@ fn probe_settings_are_checked() {
         r#"{kind="pressure", name="p", point=[1.0, 0.0], average=[0.4, 0.2]}"#,
     ));
     assert_eq!(key, "probes[0].average");
+    let (key, _) = invalid(&probe(r#"{kind="gauge", name="g", x=[]}"#));
+    assert_eq!(key, "probes[0].x");
+    // A gauge must stand in the water, between the walls' inner faces.
+    let (key, msg) = invalid(&probe(r#"{kind="gauge", name="g", x=[0.5, 6.0]}"#));
+    assert_eq!(key, "probes[0].x");
+    assert!(msg.contains("6 m"), "{msg}");
     let s = probe(
-        r#"{kind="pressure", name="p", point=[1.0, 0.0], average=[0.2, 0.4]}, {kind="runup", name="r", wall="right"}, {kind="profile", name="q", times=[0.5]}"#,
+        r#"{kind="pressure", name="p", point=[1.0, 0.0], average=[0.2, 0.4]}, {kind="runup", name="r", wall="right"}, {kind="profile", name="q", times=[0.5]}, {kind="gauge", name="g", x=[0.01, 5.99]}"#,
     );
     assert_eq!(s.validate().unwrap(), vec![]);
 }
@@ -526,15 +532,23 @@ kind = "crest"
 name = "c"
 window = 2
 times = [0.25]
+surface = "particle_top"
 [[probes]]
 kind = "runup"
 name = "r"
 wall = "right"
 band = 2.0
+surface = "particle_top"
 [[probes]]
 kind = "profile"
 name = "p"
 times = [0.25]
+surface = "fluid_fraction"
+[[probes]]
+kind = "gauge"
+name = "g"
+x = [0.5, 1.0]
+surface = "particle_top"
 [[probes]]
 kind = "pressure"
 name = "bed"
@@ -579,6 +593,14 @@ fn unknown_probe_kinds_keys_and_walls_are_errors_naming_them() {
             "wall",
         ),
         ("kind = \"runup\"\nname = \"r\"\nwall = \"top\"", "top"),
+        (
+            "kind = \"crest\"\nname = \"c\"\nsurface = \"shepard\"",
+            "shepard",
+        ),
+        (
+            "kind = \"gauge\"\nname = \"g\"\nposition = [0.5]",
+            "position",
+        ),
     ] {
         let text = format!("{BASE}\n[[probes]]\n{table}\n");
         let err = Scene::from_toml_str(&text).unwrap_err().to_string();

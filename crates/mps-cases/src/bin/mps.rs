@@ -268,6 +268,14 @@ fn print_summary(s: &Summary, dir: &std::path::Path) {
                     println!("  {name}: t = {:.4} s  front x = {:.4} m", f.time, f.x);
                 }
             }
+            ProbeSummary::Gauge { name, gauges } => {
+                for g in gauges {
+                    println!(
+                        "  {name}: x = {:.4} m  highest η = {:.4} m at t = {:.4} s",
+                        g.x, g.max_eta, g.time_of_max
+                    );
+                }
+            }
         }
     }
 }

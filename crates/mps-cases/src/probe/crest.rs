@@ -10,6 +10,7 @@ use super::{
     cramer, Context, Frame, Outputs, ProbeRecord, ProbeSummary, Recorded, Row, SurfacePoint,
 };
 use crate::output::OutputError;
+use crate::scene::SurfaceMethod;
 
 /// The crest of a wave.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -46,7 +47,7 @@ impl Row for CrestAt {
     }
 }
 
-/// The crest of a profile ([`super::surface_profile`]): the highest column,
+/// The crest of a profile ([`SurfaceMethod::profile`]): the highest column,
 /// refined by the parabola through it and its two neighbour columns (both
 /// present and l0 away): with η₋, η₀, η₊ at x₀ − l0, x₀, x₀ + l0 and
 /// d = η₋ − 2η₀ + η₊ < 0, the vertex is at
@@ -189,10 +190,12 @@ pub fn crest_fit(profile: &[SurfacePoint], l0: f64, half_width: usize) -> Option
     })
 }
 
-/// The crest tracker's measure: [`crest_fit`] with the probe's window.
+/// The crest tracker's measure: [`crest_fit`] with the probe's window on
+/// the surface it reads.
 pub(super) struct CrestFit {
     l0: f64,
     window: usize,
+    surface: SurfaceMethod,
 }
 
 /// A crest probe (`kind = "crest"`): crest position and height above still
@@ -211,6 +214,10 @@ pub struct CrestSpec {
     /// between the two steps around each time). Default none.
     #[serde(default)]
     pub times: Vec<f64>,
+    /// How the surface is read. Default `"fluid_fraction"`: the fit runs on
+    /// the interpolated η(x) at the lattice columns.
+    #[serde(default)]
+    pub surface: SurfaceMethod,
 }
 
 fn default_window() -> usize {
@@ -228,14 +235,15 @@ pub(super) fn probe(
         &format!("{}.csv", spec.name),
         &[
             &ctx.head,
-            "crest tracker: top of each lattice column of the main fluid body; crest = vertex of the least-squares parabola over the columns around the highest running mean (probe::crest_fit)",
-            &ctx.level_note,
+            &format!("crest tracker: crest = vertex of the least-squares parabola over the {} columns around the highest running median of η (probe::crest_fit)", 2 * spec.window + 1),
+            &spec.surface.note(ctx),
         ],
         &[("time", "s"), ("crest_x", "m"), ("crest_height", "m")],
     )?;
     let fit = CrestFit {
         l0: ctx.l0,
         window: spec.window,
+        surface: spec.surface,
     };
     Ok(Tracker::new(
         &spec.name,
@@ -250,7 +258,7 @@ impl Measure for CrestFit {
     type Row = CrestAt;
 
     fn measure(&self, frame: &mut Frame<'_>) -> Option<Crest> {
-        crest_fit(&frame.profile(), self.l0, self.window)
+        crest_fit(&self.surface.profile(frame), self.l0, self.window)
     }
 
     fn row(time: f64, c: Crest) -> CrestAt {

@@ -15,11 +15,14 @@
 
 mod body;
 mod crest;
+mod gauge;
 mod global;
+mod grid;
 mod listed;
 mod pressure;
 mod profile;
 mod runup;
+mod surface;
 mod surge_front;
 mod tracker;
 
@@ -33,12 +36,15 @@ use crate::scene::{ProbeCheck, ProbeSpec, Scene, SceneError, WallSide};
 
 pub use body::{fluid, fluid_groups, main_body, surface_profile, SurfacePoint, MAIN_BODY_LINK};
 pub use crest::{crest, crest_fit, Crest, CrestAt, CrestSpec};
+pub use gauge::{GaugeMax, GaugeSample, GaugeSpec};
 pub use global::{counts, energy, global, Counts, GlobalProbe, GlobalSample, GlobalSummary};
+pub use grid::CellGrid;
 pub use pressure::{
     pressure_at, PressureAverage, PressureEstimator, PressureField, PressureSample, PressureSpec,
 };
 pub use profile::{ProfileAt, ProfileSample, ProfileSpec};
 pub use runup::{runup, RunupSample, RunupSpec};
+pub use surface::{FluidFraction, SurfaceMethod, FRACTION_RADIUS, WET_FRACTION};
 pub use surge_front::{surge_front, FrontAt, SurgeFrontSpec};
 
 /// One probe of a run (see the [module docs](self)). The runner calls, in
@@ -90,6 +96,7 @@ pub fn build(
         ProbeSpec::Crest(s) => Box::new(crest::probe(s, ctx, out)?),
         ProbeSpec::Runup(s) => Box::new(runup::RunupProbe::new(s, scene, ctx, out)?),
         ProbeSpec::Profile(s) => Box::new(profile::ProfileProbe::new(s)),
+        ProbeSpec::Gauge(s) => Box::new(gauge::GaugeProbe::new(s, ctx, out)?),
         ProbeSpec::Pressure(s) => Box::new(pressure::PressureProbe::new(s, ctx, out)?),
         ProbeSpec::SurgeFront(s) => Box::new(surge_front::probe(s, ctx, out)?),
     })
@@ -103,6 +110,7 @@ impl ProbeSpec {
             ProbeSpec::Crest(_) | ProbeSpec::SurgeFront(_) => Ok(()),
             ProbeSpec::Runup(s) => s.check(at),
             ProbeSpec::Profile(s) => s.check(at),
+            ProbeSpec::Gauge(s) => s.check(at),
             ProbeSpec::Pressure(s) => s.check(at),
         }
     }
@@ -118,17 +126,40 @@ pub struct Context {
     pub still_level: f64,
     /// Still-water depth h, m.
     pub depth: f64,
+    /// x of the right wall's particle column, m (the left one's is 0).
+    pub right_wall_x: f64,
     /// ρ g, Pa/m.
     pub rho_g: f64,
     /// Scene name.
     pub scene_name: String,
     /// First comment line of every CSV: scene, hash, solver version.
     pub head: String,
-    /// Comment line stating the level elevations are measured from.
-    pub level_note: String,
 }
 
 impl Context {
+    /// x of a wall's particle column, m.
+    pub fn wall_x(&self, wall: WallSide) -> f64 {
+        match wall {
+            WallSide::Left => 0.0,
+            WallSide::Right => self.right_wall_x,
+        }
+    }
+
+    /// x of a wall's inner face, m: l0/2 from its particle column, where
+    /// the cells of the first fluid column begin.
+    pub fn wall_face(&self, wall: WallSide) -> f64 {
+        match wall {
+            WallSide::Left => 0.5 * self.l0,
+            WallSide::Right => self.right_wall_x - 0.5 * self.l0,
+        }
+    }
+
+    /// The lattice columns between the walls, x = i l0, m.
+    pub fn columns(&self) -> impl Iterator<Item = f64> {
+        let (l0, n) = (self.l0, (self.right_wall_x / self.l0).round() as i64);
+        (1..n).map(move |i| i as f64 * l0)
+    }
+
     /// The context of `scene`, whose hash is `hash`.
     pub fn new(scene: &Scene, hash: &str) -> Self {
         let still_level = scene.still_level();
@@ -136,15 +167,13 @@ impl Context {
             l0: scene.spacing(),
             still_level,
             depth: scene.fluid.depth,
+            right_wall_x: scene.right_wall_x(),
             rho_g: scene.fluid.density * scene.fluid.gravity,
             scene_name: scene.name.clone(),
             head: format!(
                 "scene {} ({hash}), mps-cases {}",
                 scene.name,
                 env!("CARGO_PKG_VERSION")
-            ),
-            level_note: format!(
-                "elevations are above the still-water level of the lattice, y = {still_level} m"
             ),
         }
     }
@@ -158,6 +187,7 @@ pub struct Frame<'a> {
     ctx: &'a Context,
     body: Option<Vec<usize>>,
     pressure: Option<PressureField<'a>>,
+    fraction: Option<FluidFraction<'a>>,
 }
 
 impl<'a> Frame<'a> {
@@ -169,6 +199,7 @@ impl<'a> Frame<'a> {
             ctx,
             body: None,
             pressure: None,
+            fraction: None,
         }
     }
 
@@ -193,10 +224,14 @@ impl<'a> Frame<'a> {
         self.body.get_or_insert_with(|| main_body(p, l0))
     }
 
-    /// The free-surface profile of the main body ([`surface_profile`]).
-    pub fn profile(&mut self) -> Vec<SurfacePoint> {
-        let (p, l0, level) = (self.particles, self.ctx.l0, self.ctx.still_level);
-        surface_profile(p, self.body(), l0, level)
+    /// The interpolated fluid fraction of the main body ([`FluidFraction`]).
+    pub fn fraction(&mut self) -> &FluidFraction<'a> {
+        if self.fraction.is_none() {
+            let (p, l0) = (self.particles, self.ctx.l0);
+            let f = FluidFraction::new(p, self.body(), l0);
+            self.fraction = Some(f);
+        }
+        self.fraction.as_ref().expect("just set")
     }
 
     /// The pressure-carrying particles binned in cells of l0.
@@ -345,6 +380,13 @@ pub enum ProbeSummary {
         /// Front at the end of the run.
         last: Option<FrontAt>,
     },
+    /// Wave gauges.
+    Gauge {
+        /// Probe name.
+        name: String,
+        /// The highest water at each gauge, in the order of the spec.
+        gauges: Vec<GaugeMax>,
+    },
 }
 
 /// The series a probe recorded, typed: the rows of its CSV file(s).
@@ -385,6 +427,17 @@ pub enum ProbeRecord {
         /// The rows of `NAME.csv`.
         samples: Vec<FrontAt>,
     },
+    /// Wave gauges: η at every gauge at every sampled row.
+    Gauge {
+        /// Probe name.
+        name: String,
+        /// The gauges' x, m.
+        x: Vec<f64>,
+        /// The rows of `NAME.csv`.
+        samples: Vec<GaugeSample>,
+        /// The highest water at each gauge.
+        maxima: Vec<GaugeMax>,
+    },
 }
 
 impl ProbeRecord {
@@ -395,7 +448,8 @@ impl ProbeRecord {
             | ProbeRecord::Runup { name, .. }
             | ProbeRecord::Profile { name, .. }
             | ProbeRecord::Pressure { name, .. }
-            | ProbeRecord::SurgeFront { name, .. } => name,
+            | ProbeRecord::SurgeFront { name, .. }
+            | ProbeRecord::Gauge { name, .. } => name,
         }
     }
 }

@@ -5,109 +5,28 @@ use mps_core::{Kernel, Particles, Vec2};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use super::grid::CellGrid;
 use super::{cramer, Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
 use crate::scene::{ProbeCheck, SceneError};
 
 /// The pressure-carrying particles (fluid and wall; dummies are left out)
-/// binned in square cells, to find those near a point without scanning
-/// every particle. Within a cell, indices are ascending.
+/// in a [`CellGrid`], to find those near a point without scanning every
+/// particle.
 #[derive(Debug, Clone)]
 pub struct PressureField<'a> {
     particles: &'a Particles,
-    cell: f64,
-    /// Lower-left corner of the grid, m.
-    origin: Vec2,
-    nx: usize,
-    ny: usize,
-    /// Particles of cell c: `sorted[start[c]..start[c + 1]]`.
-    start: Vec<usize>,
-    sorted: Vec<usize>,
+    grid: CellGrid,
 }
 
 impl<'a> PressureField<'a> {
     /// The particles of `p` with a pressure, in cells of size `cell` (m, > 0).
     pub fn new(p: &'a Particles, cell: f64) -> Self {
         let idx: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i].has_pressure()).collect();
-        let mut origin = Vec2::new(f64::INFINITY, f64::INFINITY);
-        let mut top = Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for &i in &idx {
-            origin = origin.inf(&p.pos[i]);
-            top = top.sup(&p.pos[i]);
-        }
-        let extent = |lo: f64, hi: f64| {
-            if hi >= lo {
-                ((hi - lo) / cell) as usize + 1
-            } else {
-                1
-            }
-        };
-        let (nx, ny) = (extent(origin.x, top.x), extent(origin.y, top.y));
-        let mut field = Self {
+        Self {
             particles: p,
-            cell,
-            origin,
-            nx,
-            ny,
-            start: vec![0; nx * ny + 1],
-            sorted: vec![0; idx.len()],
-        };
-        // Counting sort into cells, stable: indices stay ascending.
-        let cells: Vec<usize> = idx
-            .iter()
-            .map(|&i| {
-                let (cx, cy) = field.cell_of(p.pos[i]);
-                cy as usize * nx + cx as usize
-            })
-            .collect();
-        for &c in &cells {
-            field.start[c + 1] += 1;
+            grid: CellGrid::new(&p.pos, &idx, cell),
         }
-        for c in 0..nx * ny {
-            field.start[c + 1] += field.start[c];
-        }
-        let mut fill = field.start.clone();
-        for (&i, &c) in idx.iter().zip(&cells) {
-            field.sorted[fill[c]] = i;
-            fill[c] += 1;
-        }
-        field
-    }
-
-    /// The cell holding `x`, clamped to the grid.
-    fn cell_of(&self, x: Vec2) -> (i64, i64) {
-        let c = |v: f64, lo: f64, n: usize| {
-            (((v - lo) / self.cell).floor() as i64).clamp(0, n as i64 - 1)
-        };
-        (
-            c(x.x, self.origin.x, self.nx),
-            c(x.y, self.origin.y, self.ny),
-        )
-    }
-
-    /// The particles within `radius` of `point`, ascending.
-    fn near(&self, point: Vec2, radius: f64) -> Vec<usize> {
-        let mut out = Vec::new();
-        if self.sorted.is_empty() {
-            return out;
-        }
-        let reach = Vec2::new(radius, radius);
-        let (x0, y0) = self.cell_of(point - reach);
-        let (x1, y1) = self.cell_of(point + reach);
-        let r2max = radius * radius;
-        for cy in y0..=y1 {
-            for cx in x0..=x1 {
-                let c = cy as usize * self.nx + cx as usize;
-                for &i in &self.sorted[self.start[c]..self.start[c + 1]] {
-                    if (self.particles.pos[i] - point).norm_squared() < r2max {
-                        out.push(i);
-                    }
-                }
-            }
-        }
-        // Sum in particle order, as a scan of every particle would.
-        out.sort_unstable();
-        out
     }
 
     /// Pressure at `point` (Pa) from the particles within `radius` (m),
@@ -126,7 +45,7 @@ impl<'a> PressureField<'a> {
         // Moments of w, w·dx, w·dy (dx, dy scaled by the radius).
         let mut m = Matrix3::<f64>::zeros();
         let mut rhs = Vector3::<f64>::zeros();
-        for i in self.near(point, radius) {
+        for i in self.grid.near(&p.pos, point, radius) {
             let d = p.pos[i] - point;
             let w = Kernel::QuarticSpline.weight(d.norm_squared().sqrt(), radius);
             let basis = [1.0, d.x / radius, d.y / radius];

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::listed::{lerp, Interpolate, ListedTimes};
 use super::{Frame, Outputs, Probe, ProbeRecord, ProbeSummary, SurfacePoint};
 use crate::output::OutputError;
-use crate::scene::{ProbeCheck, SceneError};
+use crate::scene::{ProbeCheck, SceneError, SurfaceMethod};
 
 /// A profile written at one time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -75,7 +75,7 @@ impl Interpolate for Vec<SurfacePoint> {
 }
 
 /// A profile probe (`kind = "profile"`): the free-surface elevation η(x)
-/// at listed times ([`super::surface_profile`]), one CSV per time.
+/// at listed times ([`SurfaceMethod::profile`]), one CSV per time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProfileSpec {
@@ -83,6 +83,9 @@ pub struct ProfileSpec {
     pub name: String,
     /// Times, s (required, at least one).
     pub times: Vec<f64>,
+    /// How the surface is read. Default `"fluid_fraction"`.
+    #[serde(default)]
+    pub surface: SurfaceMethod,
 }
 
 impl ProfileSpec {
@@ -98,6 +101,7 @@ impl ProfileSpec {
 /// The profile probe: `NAME_tT.TTTT.csv` (x, η) at each listed time.
 pub(super) struct ProfileProbe {
     name: String,
+    surface: SurfaceMethod,
     listed: ListedTimes<Vec<SurfacePoint>>,
     written: Vec<ProfileAt>,
     profiles: Vec<ProfileSample>,
@@ -108,6 +112,7 @@ impl ProfileProbe {
     pub(super) fn new(spec: &ProfileSpec) -> Self {
         Self {
             name: spec.name.clone(),
+            surface: spec.surface,
             listed: ListedTimes::new(&spec.times),
             written: Vec::new(),
             profiles: Vec::new(),
@@ -126,8 +131,8 @@ impl ProfileProbe {
                 &file,
                 &[
                     &format!("scene {}, free-surface profile at t = {time} s (interpolated between the two steps around it)", frame.ctx().scene_name),
-                    "eta: top of each lattice column (width l0) of the main fluid body, above the still-water level",
-                    &format!("still-water level of the lattice: y = {} m", frame.ctx().still_level),
+                    "eta at the lattice columns x = i l0 that hold water",
+                    &self.surface.note(frame.ctx()),
                 ],
                 &[("x", "m"), ("eta", "m")],
                 points.iter().map(|pt| vec![pt.x, pt.eta]),
@@ -146,12 +151,12 @@ impl ProfileProbe {
 impl Probe for ProfileProbe {
     fn start(&mut self, frame: &mut Frame<'_>, out: &mut Outputs<'_>) -> Result<(), OutputError> {
         let t = frame.time();
-        let v = self.listed.reached(t, || frame.profile());
+        let v = self.listed.reached(t, || self.surface.profile(frame));
         self.write(frame, v, out)
     }
 
     fn before_step(&mut self, frame: &mut Frame<'_>, end: f64) {
-        self.listed.before_step(end, || frame.profile());
+        self.listed.before_step(end, || self.surface.profile(frame));
     }
 
     fn after_step(
@@ -161,7 +166,9 @@ impl Probe for ProfileProbe {
         out: &mut Outputs<'_>,
     ) -> Result<(), OutputError> {
         let t = frame.time();
-        let v = self.listed.after_step(t0, t, || frame.profile());
+        let v = self
+            .listed
+            .after_step(t0, t, || self.surface.profile(frame));
         self.write(frame, v, out)
     }
 

@@ -6,9 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use super::{Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::{ProbeCheck, Scene, SceneError, WallSide};
+use crate::scene::{ProbeCheck, Scene, SceneError, SurfaceMethod, WallSide};
 
-/// Wall run-up: the highest y of the particles `selection` (typically
+/// Wall run-up as the top particle reads it ([`SurfaceMethod::ParticleTop`]):
+/// the highest y of the particles `selection` (typically
 /// [`super::main_body`]) whose distance from the wall column x = `wall_x` is
 /// at most `band` (m; ~1.5 l0 takes the wall-adjacent fluid column), minus
 /// `still_level`, m. None when no particle is in the band.
@@ -45,7 +46,7 @@ impl Row for RunupSample {
 }
 
 /// A run-up probe (`kind = "runup"`): the highest water on a wall above
-/// still water ([`runup`]).
+/// still water ([`SurfaceMethod::at_wall`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunupSpec {
@@ -53,9 +54,14 @@ pub struct RunupSpec {
     pub name: String,
     /// Which wall (required): `"left"` or `"right"`.
     pub wall: WallSide,
-    /// Width of the band next to the wall, in units of l0. Default 1.5.
+    /// Width of the band next to the wall, in units of l0, with
+    /// `surface = "particle_top"`. Default 1.5.
     #[serde(default = "default_band")]
     pub band: f64,
+    /// How the surface is read. Default `"fluid_fraction"`: the highest wet
+    /// point of the wall's inner face.
+    #[serde(default)]
+    pub surface: SurfaceMethod,
 }
 
 fn default_band() -> f64 {
@@ -81,10 +87,9 @@ impl RunupSpec {
 pub(super) struct RunupProbe {
     name: String,
     wall: WallSide,
-    wall_x: f64,
     /// Band width, m.
     band: f64,
-    still_level: f64,
+    surface: SurfaceMethod,
     depth: f64,
     series: Recorded<RunupSample>,
     /// (time, R) of the largest run-up so far.
@@ -99,30 +104,43 @@ impl RunupProbe {
         ctx: &Context,
         out: &mut Outputs<'_>,
     ) -> Result<Self, OutputError> {
-        let RunupSpec { name, wall, band } = spec;
-        let (wall, band) = (*wall, *band);
+        let RunupSpec {
+            name,
+            wall,
+            band,
+            surface,
+        } = spec;
+        let (wall, band, surface) = (*wall, *band, *surface);
         let wall_x = scene.wall_x(wall);
         let side = match wall {
             WallSide::Left => "left",
             WallSide::Right => "right",
+        };
+        let how = match surface {
+            SurfaceMethod::FluidFraction => format!(
+                "highest wet point of the main body on the wall's inner face, x = {} m",
+                ctx.wall_face(wall)
+            ),
+            SurfaceMethod::ParticleTop => {
+                format!("highest main-body fluid particle within {band} l0 of the wall")
+            }
         };
         let writer = out.series(
             &format!("{name}.csv"),
             &[
                 &ctx.head,
                 &format!(
-                    "run-up on the {side} wall (x = {wall_x} m): highest main-body fluid particle within {band} l0 of the wall; max_runup over every step so far"
+                    "run-up on the {side} wall (particles at x = {wall_x} m): {how}; max_runup over every step so far"
                 ),
-                &ctx.level_note,
+                &surface.note(ctx),
             ],
             &[("time", "s"), ("runup", "m"), ("max_runup", "m")],
         )?;
         Ok(Self {
             name: name.to_owned(),
             wall,
-            wall_x,
             band: band * ctx.l0,
-            still_level: ctx.still_level,
+            surface,
             depth: ctx.depth,
             series: Recorded::new(writer),
             max: None,
@@ -131,8 +149,7 @@ impl RunupProbe {
 
     /// The run-up of the frame, folded into the maximum.
     fn update(&mut self, frame: &mut Frame<'_>) -> Option<f64> {
-        let p = frame.particles();
-        let r = runup(p, frame.body(), self.wall_x, self.band, self.still_level)?;
+        let r = self.surface.at_wall(frame, self.wall, self.band)?;
         if self.max.is_none_or(|m| r > m.1) {
             self.max = Some((frame.time(), r));
         }
