@@ -30,6 +30,12 @@ impl SolitaryWave {
         self.height / (c * c)
     }
 
+    /// Distance from the crest at which η falls to `fraction` of H, m:
+    /// k acosh(1 / sqrt(fraction)) (acosh(10) k for 1 %, docs/method.md §7.5).
+    pub fn tail_distance(&self, fraction: f64) -> f64 {
+        self.length_scale() * (1.0 / fraction.sqrt()).acosh()
+    }
+
     /// Long-wave celerity c = sqrt(g (h + H)), m/s, for gravity `g` (m/s²).
     pub fn celerity(&self, g: f64) -> f64 {
         (g * (self.depth + self.height)).sqrt()
@@ -74,6 +80,16 @@ mod tests {
         let half = WAVE.length_scale() * 2f64.sqrt().acosh();
         assert!((WAVE.eta(2.0 + half) - 0.1).abs() < 1e-12);
         assert!((WAVE.eta(2.0 - half) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_tail_distance_of_one_percent_is_acosh_10_over_k() {
+        // k = sqrt(3 H / (4 h³)) in the closed form; length_scale is 1 / k.
+        let k = (3.0 * 0.2 / (4.0 * 0.5f64.powi(3))).sqrt();
+        let d = WAVE.tail_distance(0.01);
+        assert!((d - 10f64.acosh() / k).abs() < 1e-12, "{d}");
+        assert!((WAVE.eta(2.0 + d) - 0.002).abs() < 1e-12);
+        assert!((WAVE.eta(2.0 - d) - 0.002).abs() < 1e-12);
     }
 
     #[test]

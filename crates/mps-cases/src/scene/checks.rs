@@ -331,7 +331,7 @@ impl Scene {
         let wave = solitary_wave(h, big_h, x0);
         let k = wave.length_scale();
         // Tails: warn when η at a wall exceeds TAIL_FRACTION H.
-        let tail = k * (1.0 / TAIL_FRACTION).sqrt().acosh();
+        let tail = wave.tail_distance(TAIL_FRACTION);
         let at_left = wave.eta(0.0) / big_h;
         let at_right = wave.eta(width) / big_h;
         if at_left > TAIL_FRACTION || at_right > TAIL_FRACTION {

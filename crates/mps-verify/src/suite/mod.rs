@@ -24,9 +24,30 @@ pub mod scenes {
     pub const CHANNEL: &str = include_str!("../../../mps-cases/scenes/solitary_channel.toml");
     /// `runup_wall.toml` (docs/method.md §7.3).
     pub const RUNUP: &str = include_str!("../../../mps-cases/scenes/runup_wall.toml");
+    /// `runup_wall_long.toml` (docs/method.md §7.5).
+    pub const RUNUP_LONG: &str = include_str!("../../../mps-cases/scenes/runup_wall_long.toml");
+    /// `solitary_long.toml` (docs/method.md §7.6).
+    pub const CHANNEL_LONG: &str = include_str!("../../../mps-cases/scenes/solitary_long.toml");
     /// `still_water.toml` (docs/method.md §7.1).
     pub const STILL: &str = include_str!("../../../mps-cases/scenes/still_water.toml");
 }
+
+/// Solver variants that change nothing but round-off-level detail (each
+/// converges to 1e-8 or tighter): (name, label tag, override). The spread of
+/// a run repeated with them is how much of the answer the chaotic particle
+/// motion leaves undetermined, the error bar of a single run (docs/method.md §9).
+pub const SOLVER_VARIANTS: [(&str, &str, &str); 2] = [
+    (
+        "Jacobi-PCG, 1e-8",
+        "jacobi",
+        r#"numerics.ppe.solver={kind="conjugate_gradient",preconditioner="jacobi"}"#,
+    ),
+    (
+        "AMG-PCG, 1e-10",
+        "tol10",
+        r#"numerics.ppe.solver={kind="conjugate_gradient",tolerance=1e-10}"#,
+    ),
+];
 
 /// Resolutions and case lists: the full profile for `reports/`, the quick
 /// one for tests and CI.
@@ -42,8 +63,18 @@ pub struct Profile {
     /// can be interpolated, never extrapolated).
     pub runup_grid: Vec<f64>,
     /// H/h at which the run-up is repeated with the solver variants of
-    /// [`runup::SOLVER_VARIANTS`] (its round-off error bar).
+    /// [`SOLVER_VARIANTS`] (its round-off error bar).
     pub runup_ensemble_grid: Vec<f64>,
+    /// Spacing of the long-tank run-up sweep (docs/method.md §7.5), m.
+    pub long_runup_spacing: f64,
+    /// H/h of the long-tank sweep (gaps ≤ 0.05; its RMSE covers the
+    /// laboratory points within the grid's span).
+    pub long_runup_grid: Vec<f64>,
+    /// Spacing of the long channel (docs/method.md §7.6), m.
+    pub long_channel_spacing: f64,
+    /// How many of [`SOLVER_VARIANTS`] repeat the long channel (its
+    /// round-off error bar).
+    pub long_channel_variants: usize,
     /// Still water: h / l0.
     pub still_per_depth: f64,
     /// Still water: end time, s (averages over its second half).
@@ -67,6 +98,10 @@ impl Profile {
             runup_spacing: 0.025,
             runup_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
             runup_ensemble_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
+            long_runup_spacing: 0.025,
+            long_runup_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
+            long_channel_spacing: 0.5 / 11.0,
+            long_channel_variants: SOLVER_VARIANTS.len(),
             still_per_depth: 20.0,
             still_end: 4.0,
             convergence_spacings: vec![0.05, 0.025, 0.0125],
@@ -85,6 +120,14 @@ impl Profile {
             runup_spacing: 0.5 / 15.0,
             runup_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
             runup_ensemble_grid: vec![0.33, 0.45, 0.57],
+            // The long tank (about 2.3 times the 3 m tank's cost per run) at
+            // H = 4 l0 from H/h = 0.41 up, so that it adds about 30 s.
+            long_runup_spacing: 0.05,
+            long_runup_grid: vec![0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
+            // The coarsest spacing for H = 0.2 m (4 particles per H); one
+            // variant (a two-member spread) keeps the long channel near 70 s.
+            long_channel_spacing: 0.05,
+            long_channel_variants: 1,
             still_per_depth: 10.0,
             still_end: 2.0,
             convergence_spacings: vec![0.05, 0.05 / 2f64.sqrt(), 0.025],

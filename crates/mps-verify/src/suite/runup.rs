@@ -2,16 +2,22 @@
 //! §7.3), R/h against H/h, compared with the laboratory points (RMSE in h
 //! and %, §9).
 //!
-//! [`compute`] runs the sweep and its round-off ensemble and returns a
-//! [`RunupResult`]; [`render`] writes `runup.md` and `runup.png` from it.
+//! Two tanks: the paper's 3 m tank (the reproduction) and the long tank of
+//! §7.5 that holds the whole wave (the headline). [`compute`] runs both
+//! sweeps and the 3 m tank's round-off ensemble, each run read by the
+//! interpolated-surface probe and the former particle-top probe, and
+//! returns a [`RunupResult`]; [`render`] writes `runup.md` and `runup.png`
+//! from it.
 
-use super::{scenes, Headlines, Outcome, PageSummary, Suite};
+use super::{scenes, Headlines, Outcome, PageSummary, Suite, SOLVER_VARIANTS};
 use crate::metrics::{interpolate_linear, relative_rmse, rmse};
 use crate::plot::{self, Axes, LegendPosition, Series};
 use crate::reference::RunupData;
 use crate::report::{pct, sig, Table};
 use anyhow::Context as _;
 use mps_cases::run::ProbeSummary;
+use mps_cases::scene::TAIL_FRACTION;
+use mps_cases::solitary::SolitaryWave;
 use mps_cases::Scene;
 
 /// The paper's range of H/h (docs/method.md §7.3).
@@ -24,46 +30,137 @@ pub const SCATTER_FLOOR: f64 = 0.041;
 /// stability): a laboratory point.
 pub const STUDY_RATIO: f64 = 0.41;
 
-/// Solver variants that change nothing but round-off-level detail (each
-/// converges to 1e-8 or tighter): (name, label tag, override). The spread of
-/// their run-ups is how much of the answer the chaotic particle motion
-/// leaves undetermined, the error bar of a single run.
-pub const SOLVER_VARIANTS: [(&str, &str, &str); 2] = [
-    (
-        "Jacobi-PCG, 1e-8",
-        "jacobi",
-        r#"numerics.ppe.solver={kind="conjugate_gradient",preconditioner="jacobi"}"#,
-    ),
-    (
-        "AMG-PCG, 1e-10",
-        "tol10",
-        r#"numerics.ppe.solver={kind="conjugate_gradient",tolerance=1e-10}"#,
-    ),
-];
+/// The run-up probe of the scenes: the interpolated surface (docs/method.md §8).
+pub const PROBE: &str = "runup_right";
+/// The former single-particle reading on the same runs.
+pub const PROBE_PARTICLE: &str = "runup_right_particle";
+/// Time after the crest's nominal arrival at the wall that the long tank
+/// runs on, s (the margin of runup_wall.toml, docs/method.md §7.5).
+pub const END_MARGIN: f64 = 1.0;
+
+/// The two tanks of the page (docs/method.md §7.3, §7.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tank {
+    /// The paper's 3 m tank, the wave truncated (the reproduction).
+    Paper,
+    /// The tank that holds the whole wave, its length following H/h.
+    Long,
+}
+
+impl Tank {
+    /// Scene text.
+    fn scene(self) -> &'static str {
+        match self {
+            Tank::Paper => scenes::RUNUP,
+            Tank::Long => scenes::RUNUP_LONG,
+        }
+    }
+
+    /// Run-label prefix.
+    fn tag(self) -> &'static str {
+        match self {
+            Tank::Paper => "runup",
+            Tank::Long => "runup_long",
+        }
+    }
+
+    /// What the page calls it.
+    pub fn title(self) -> &'static str {
+        match self {
+            Tank::Paper => "3 m tank (the paper's, wave truncated)",
+            Tank::Long => "long tank (whole wave inside)",
+        }
+    }
+
+    /// Overrides of a run at H/h = `ratio` and spacing `spacing`.
+    pub fn overrides(self, ratio: f64, spacing: f64) -> anyhow::Result<Vec<String>> {
+        let mut ov = overrides(ratio, spacing)?;
+        if self == Tank::Long {
+            let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &[], None)?;
+            let (h, g) = (scene.fluid.depth, scene.fluid.gravity);
+            let t = LongTank::at(h, ratio * h, spacing, g);
+            ov.extend([
+                format!("fluid.initial.crest_x={}", t.crest_x),
+                format!("domain.width={}", t.width),
+                format!("numerics.end_time={}", t.end_time),
+            ]);
+        }
+        Ok(ov)
+    }
+
+    /// Run label at H/h = `ratio`.
+    fn label(self, ratio: f64) -> String {
+        format!("{}_{:03}", self.tag(), (ratio * 100.0).round() as i64)
+    }
+}
+
+/// The long tank at one wave height (docs/method.md §7.5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LongTank {
+    /// Crest position at t = 0: the 1 % tail distance d rounded up to a
+    /// spacing, m.
+    pub crest_x: f64,
+    /// Tank length 2 x0, m (the right wall as far beyond the crest).
+    pub width: f64,
+    /// End time x0 / c + [`END_MARGIN`], s.
+    pub end_time: f64,
+}
+
+impl LongTank {
+    /// The tank for depth `h`, height `big_h`, spacing `l0`, gravity `g`.
+    pub fn at(h: f64, big_h: f64, l0: f64, g: f64) -> Self {
+        let wave = SolitaryWave {
+            depth: h,
+            height: big_h,
+            crest_x: 0.0,
+        };
+        let crest_x = (wave.tail_distance(TAIL_FRACTION) / l0).ceil() * l0;
+        Self {
+            crest_x,
+            width: 2.0 * crest_x,
+            end_time: crest_x / wave.celerity(g) + END_MARGIN,
+        }
+    }
+}
 
 /// The figures of the run-up page.
 #[derive(Debug, Clone)]
 pub struct RunupResult {
-    /// Particle spacing of the sweep, m.
-    pub spacing: f64,
-    /// Still-water depth h of the run-up scene, m.
+    /// Still-water depth h of the run-up scenes, m.
     pub depth: f64,
-    /// (H/h, R/h) of every completed run of the sweep.
+    /// The 3 m tank's sweep.
+    pub paper: Sweep,
+    /// The long tank's sweep.
+    pub long: Sweep,
+    /// The round-off ensemble (3 m tank).
+    pub ensemble: Ensemble,
+}
+
+/// One tank's sweep over H/h, read with both probes.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// Which tank.
+    pub tank: Tank,
+    /// Particle spacing, m.
+    pub spacing: f64,
+    /// (H/h, R/h) of every completed run, interpolated surface ([`PROBE`]).
     pub grid: Vec<(f64, f64)>,
+    /// The same runs read by [`PROBE_PARTICLE`].
+    pub grid_particle: Vec<(f64, f64)>,
     /// "H/h = …: reason" of every run that gave no run-up.
     pub failures: Vec<String>,
     /// Wall time of the sweep, s.
     pub wall_s: f64,
     /// The comparison with the laboratory points, or why there is none.
     pub lab: Result<LabComparison, String>,
-    /// The round-off ensemble.
-    pub ensemble: Ensemble,
+    /// The same with the particle-top readings.
+    pub lab_particle: Result<LabComparison, String>,
 }
 
 /// The model interpolated to the laboratory H/h and its errors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LabComparison {
-    /// (H/h, lab R/h, model R/h) at each laboratory point in [`RANGE`].
+    /// (H/h, lab R/h, model R/h) at each laboratory point compared.
     pub points: Vec<(f64, f64, f64)>,
     /// RMSE of R/h, in h.
     pub rmse: f64,
@@ -73,14 +170,17 @@ pub struct LabComparison {
     pub bias: f64,
 }
 
-/// The sweep repeated with [`SOLVER_VARIANTS`] at some H/h.
+/// The 3 m sweep repeated with [`SOLVER_VARIANTS`] at some H/h, read with
+/// both probes from the same runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ensemble {
     /// The H/h of the ensemble.
     pub ratios: Vec<f64>,
-    /// `members[k][m]`: R/h at `ratios[k]` of member m (0: the default
-    /// solver, then [`SOLVER_VARIANTS`]); `None` where the run stopped.
+    /// `members[k][m]`: R/h ([`PROBE`]) at `ratios[k]` of member m (0: the
+    /// default solver, then [`SOLVER_VARIANTS`]); `None` where the run stopped.
     pub members: Vec<Vec<Option<f64>>>,
+    /// The same with [`PROBE_PARTICLE`].
+    pub members_particle: Vec<Vec<Option<f64>>>,
     /// RMSE against the laboratory points of each variant whose runs cover
     /// the whole sweep: (variant name, RMSE in h).
     pub variant_rmse: Vec<(&'static str, f64)>,
@@ -91,11 +191,17 @@ impl Ensemble {
     pub fn spreads(&self) -> Vec<Option<f64>> {
         self.members.iter().map(|row| spread(row)).collect()
     }
+
+    /// The same for the particle-top readings.
+    pub fn spreads_particle(&self) -> Vec<Option<f64>> {
+        self.members_particle.iter().map(|row| spread(row)).collect()
+    }
 }
 
 impl RunupResult {
-    /// Spread (max − min) of R/h at H/h = `ratio` over the default run and
-    /// the [`SOLVER_VARIANTS`], if the ensemble ran there and all completed.
+    /// Spread (max − min) of R/h ([`PROBE`]) at H/h = `ratio` over the
+    /// default run and the [`SOLVER_VARIANTS`], if the ensemble ran there
+    /// and all completed.
     pub fn round_off_spread(&self, ratio: f64) -> Option<f64> {
         let k = self
             .ensemble
@@ -107,7 +213,7 @@ impl RunupResult {
 }
 
 /// max − min of the values, if none is missing.
-fn spread(row: &[Option<f64>]) -> Option<f64> {
+pub fn spread(row: &[Option<f64>]) -> Option<f64> {
     let vals: Vec<f64> = row.iter().flatten().copied().collect();
     (vals.len() == row.len()).then(|| {
         vals.iter().copied().fold(f64::MIN, f64::max)
@@ -115,17 +221,26 @@ fn spread(row: &[Option<f64>]) -> Option<f64> {
     })
 }
 
-/// Maximum run-up R/h of a completed run-up run.
-pub fn max_runup(o: &Outcome) -> anyhow::Result<f64> {
+/// Maximum run-up R/h of the probe `probe` of a completed run.
+pub fn max_runup_of(o: &Outcome, probe: &str) -> anyhow::Result<f64> {
     o.completed()?
         .summary
         .probes
         .iter()
         .find_map(|p| match p {
-            ProbeSummary::Runup { max_over_depth, .. } => *max_over_depth,
+            ProbeSummary::Runup {
+                name,
+                max_over_depth,
+                ..
+            } if name == probe => *max_over_depth,
             _ => None,
         })
-        .context("no run-up maximum")
+        .with_context(|| format!("no run-up maximum from probe `{probe}`"))
+}
+
+/// Maximum run-up R/h of a completed run-up run ([`PROBE`]).
+pub fn max_runup(o: &Outcome) -> anyhow::Result<f64> {
+    max_runup_of(o, PROBE)
 }
 
 /// Still-water depth h of the run-up scene, m.
@@ -145,15 +260,15 @@ pub fn overrides(ratio: f64, spacing: f64) -> anyhow::Result<Vec<String>> {
     ])
 }
 
-/// Run label of the sweep at H/h = `ratio`.
-fn label(ratio: f64) -> String {
-    format!("runup_{:03}", (ratio * 100.0).round() as i64)
-}
-
-/// The comparison with the laboratory points: (H/h, lab R/h, model R/h).
-pub fn compare(grid: &[(f64, f64)], data: &RunupData) -> anyhow::Result<Vec<(f64, f64, f64)>> {
+/// The laboratory points in `range` (H/h) against the model interpolated
+/// there: (H/h, lab R/h, model R/h).
+pub fn compare(
+    grid: &[(f64, f64)],
+    data: &RunupData,
+    range: (f64, f64),
+) -> anyhow::Result<Vec<(f64, f64, f64)>> {
     let (xs, ys): (Vec<f64>, Vec<f64>) = grid.iter().copied().unzip();
-    data.in_range(RANGE.0, RANGE.1)
+    data.in_range(range.0, range.1)
         .iter()
         .map(|p| {
             Ok((
@@ -163,6 +278,14 @@ pub fn compare(grid: &[(f64, f64)], data: &RunupData) -> anyhow::Result<Vec<(f64
             ))
         })
         .collect()
+}
+
+/// [`RANGE`] within the span of the requested grid (a sweep that does not
+/// reach [`RANGE`]'s ends is compared where it runs, never extrapolated).
+pub fn compared_range(grid: &[f64]) -> (f64, f64) {
+    let lo = grid.iter().copied().fold(f64::MAX, f64::min);
+    let hi = grid.iter().copied().fold(f64::MIN, f64::max);
+    (RANGE.0.max(lo), RANGE.1.min(hi))
 }
 
 /// RMSE, relative RMSE and mean bias of a comparison.
@@ -180,60 +303,97 @@ pub fn lab_errors(points: Vec<(f64, f64, f64)>) -> anyhow::Result<LabComparison>
     })
 }
 
-/// Runs the sweep and its ensemble.
-pub fn compute(suite: &mut Suite) -> anyhow::Result<RunupResult> {
-    let spacing = suite.profile.runup_spacing;
-    let data = RunupData::embedded();
-    let mut grid = Vec::new();
-    let mut failures = Vec::new();
-    let mut wall_s = 0.0;
-    for &ratio in &suite.profile.runup_grid.clone() {
-        let o = suite.run(&label(ratio), scenes::RUNUP, &overrides(ratio, spacing)?)?;
-        wall_s += o.wall_s;
-        match max_runup(&o) {
-            Ok(r) => grid.push((ratio, r)),
-            Err(e) => failures.push(format!("H/h = {ratio}: {e}")),
-        }
-    }
-    let lab = match compare(&grid, &data) {
+/// The comparison of `grid` with the laboratory points in `range`, or why
+/// there is none.
+fn lab_comparison(
+    grid: &[(f64, f64)],
+    data: &RunupData,
+    range: (f64, f64),
+) -> anyhow::Result<Result<LabComparison, String>> {
+    Ok(match compare(grid, data, range) {
         Ok(points) => Ok(lab_errors(points)?),
         Err(e) => Err(e.to_string()),
-    };
-    let ensemble = ensemble(suite, &grid, &data)?;
-    Ok(RunupResult {
+    })
+}
+
+/// Runs one tank's sweep over `ratios` at `spacing`.
+fn sweep(suite: &mut Suite, tank: Tank, ratios: &[f64], spacing: f64) -> anyhow::Result<Sweep> {
+    let data = RunupData::embedded();
+    let (mut grid, mut grid_particle, mut failures) = (Vec::new(), Vec::new(), Vec::new());
+    let mut wall_s = 0.0;
+    for &ratio in ratios {
+        let o = suite.run(
+            &tank.label(ratio),
+            tank.scene(),
+            &tank.overrides(ratio, spacing)?,
+        )?;
+        wall_s += o.wall_s;
+        match (max_runup(&o), max_runup_of(&o, PROBE_PARTICLE)) {
+            (Ok(r), Ok(rp)) => {
+                grid.push((ratio, r));
+                grid_particle.push((ratio, rp));
+            }
+            (Err(e), _) | (_, Err(e)) => failures.push(format!("H/h = {ratio}: {e}")),
+        }
+    }
+    let range = compared_range(ratios);
+    Ok(Sweep {
+        tank,
         spacing,
-        depth: depth()?,
+        lab: lab_comparison(&grid, &data, range)?,
+        lab_particle: lab_comparison(&grid_particle, &data, range)?,
         grid,
+        grid_particle,
         failures,
         wall_s,
-        lab,
+    })
+}
+
+/// Runs both sweeps and the ensemble.
+pub fn compute(suite: &mut Suite) -> anyhow::Result<RunupResult> {
+    let p = suite.profile.clone();
+    let paper = sweep(suite, Tank::Paper, &p.runup_grid, p.runup_spacing)?;
+    let long = sweep(suite, Tank::Long, &p.long_runup_grid, p.long_runup_spacing)?;
+    let ensemble = ensemble(suite, &paper)?;
+    Ok(RunupResult {
+        depth: depth()?,
+        paper,
+        long,
         ensemble,
     })
 }
 
-/// Repeats the run-up at the profile's ensemble H/h with [`SOLVER_VARIANTS`].
-fn ensemble(suite: &mut Suite, grid: &[(f64, f64)], data: &RunupData) -> anyhow::Result<Ensemble> {
-    let spacing = suite.profile.runup_spacing;
+/// Repeats the 3 m run-up at the profile's ensemble H/h with [`SOLVER_VARIANTS`].
+fn ensemble(suite: &mut Suite, paper: &Sweep) -> anyhow::Result<Ensemble> {
+    let data = RunupData::embedded();
+    let spacing = paper.spacing;
     let ratios = suite.profile.runup_ensemble_grid.clone();
-    let mut members: Vec<Vec<Option<f64>>> = Vec::new();
-    for &ratio in &ratios {
-        let default = grid
-            .iter()
+    let of = |grid: &[(f64, f64)], ratio: f64| {
+        grid.iter()
             .find(|g| (g.0 - ratio).abs() < 1e-9)
-            .map(|g| g.1);
-        let mut row = vec![default];
+            .map(|g| g.1)
+    };
+    let (mut members, mut members_particle) = (Vec::new(), Vec::new());
+    for &ratio in &ratios {
+        let mut row = vec![of(&paper.grid, ratio)];
+        let mut row_particle = vec![of(&paper.grid_particle, ratio)];
         for (_, tag, set) in SOLVER_VARIANTS {
-            let mut ov = overrides(ratio, spacing)?;
+            let mut ov = Tank::Paper.overrides(ratio, spacing)?;
             ov.push(set.to_string());
-            let o = suite.run(&format!("{}_{tag}", label(ratio)), scenes::RUNUP, &ov)?;
+            let label = format!("{}_{tag}", Tank::Paper.label(ratio));
+            let o = suite.run(&label, scenes::RUNUP, &ov)?;
             row.push(max_runup(&o).ok());
+            row_particle.push(max_runup_of(&o, PROBE_PARTICLE).ok());
         }
         members.push(row);
+        members_particle.push(row_particle);
     }
-    let variant_rmse = variant_rmse(&ratios, &members, grid.len(), data)?;
+    let sweep_len = paper.grid.len() + paper.failures.len();
+    let variant_rmse = variant_rmse(&ratios, &members, sweep_len, &data)?;
     Ok(Ensemble {
         ratios,
         members,
+        members_particle,
         variant_rmse,
     })
 }
@@ -253,7 +413,7 @@ fn variant_rmse(
             .map(|(x, row)| row[m].map(|r| (*x, r)))
             .collect();
         if let (Some(g), true) = (g, ratios.len() == sweep_len) {
-            if let Ok(cmp) = compare(&g, data) {
+            if let Ok(cmp) = compare(&g, data, RANGE) {
                 let model: Vec<f64> = cmp.iter().map(|c| c.2).collect();
                 let lab: Vec<f64> = cmp.iter().map(|c| c.1).collect();
                 rmses.push((SOLVER_VARIANTS[m - 1].0, rmse(&model, &lab)?));
@@ -266,42 +426,54 @@ fn variant_rmse(
 /// Writes `runup.md` and `runup.png`; adds the headlines.
 pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
     let data = RunupData::embedded();
-    let mut page = intro(r.spacing, r.depth, &data);
+    let mut page = intro(r, &data);
     let mut lines = Vec::new();
-    if !r.failures.is_empty() {
-        page.push_str(&format!(
-            "**Runs that stopped:** {}\n\n",
-            r.failures.join("; ")
-        ));
-    }
-    let mut t = Table::new(&["H/h", "R/h model"]);
-    for (x, rh) in &r.grid {
-        t.row(&[sig(*x, 2), sig(*rh, 3)]);
-    }
-    page.push_str("## Model runs\n\n");
-    page.push_str(&t.render());
-    match &r.lab {
-        Ok(c) => {
-            page.push_str(&lab_section(c));
-            h.num("runup.rmse_h", c.rmse, 3);
-            h.num("runup.relative_rmse", c.relative_rmse, 3);
-            h.num("runup.bias_h", c.bias, 3);
-            lines.push(format!(
-                "Run-up RMSE {} h ({} relative) over {} laboratory points, mean bias {:+.3} h; paper: 3.7 % (MPS), 1 % (SPH); data scatter floor {SCATTER_FLOOR} h.",
-                sig(c.rmse, 3),
-                pct(c.relative_rmse, 1).trim_start_matches('+'),
-                c.points.len(),
-                c.bias
+    for s in [&r.long, &r.paper] {
+        if !s.failures.is_empty() {
+            page.push_str(&format!(
+                "**Runs that stopped ({}):** {}\n\n",
+                s.tank.title(),
+                s.failures.join("; ")
             ));
         }
-        Err(e) => {
-            page.push_str(&format!("\nNo RMSE: {e}\n\n"));
-            lines.push(format!("No run-up RMSE: {e}"));
+    }
+    page.push_str("## Model runs\n\n");
+    page.push_str(&runs_table(r));
+    page.push_str("\n## Against the laboratory points\n\n");
+    for (s, key) in [(&r.long, "runup"), (&r.paper, "runup.paper_tank")] {
+        page.push_str(&format!("### {}\n\n", s.tank.title()));
+        match &s.lab {
+            Ok(c) => {
+                page.push_str(&lab_section(c));
+                h.num(&format!("{key}.rmse_h"), c.rmse, 3);
+                h.num(&format!("{key}.relative_rmse"), c.relative_rmse, 3);
+                h.num(&format!("{key}.bias_h"), c.bias, 3);
+                lines.push(format!(
+                    "Run-up RMSE, {}: {} h ({} relative) over {} laboratory points (H/h {}–{}), mean bias {:+.3} h; paper: 3.7 % (MPS), 1 % (SPH); data scatter floor {SCATTER_FLOOR} h.",
+                    s.tank.title(),
+                    sig(c.rmse, 3),
+                    pct(c.relative_rmse, 1).trim_start_matches('+'),
+                    c.points.len(),
+                    c.points.first().map_or(0.0, |p| p.0),
+                    c.points.last().map_or(0.0, |p| p.0),
+                    c.bias
+                ));
+            }
+            Err(e) => {
+                page.push_str(&format!("No RMSE: {e}\n\n"));
+                lines.push(format!("No run-up RMSE, {}: {e}", s.tank.title()));
+            }
         }
     }
-    for (x, rh) in &r.grid {
+    for (x, rh) in &r.long.grid {
         h.num(&format!("runup.r_over_h_at_{x:.2}"), *rh, 3);
     }
+    for (x, rh) in &r.paper.grid {
+        h.num(&format!("runup.paper_tank.r_over_h_at_{x:.2}"), *rh, 3);
+    }
+    let (section, probe_line) = probes_section(&r.paper, h);
+    page.push_str(&section);
+    lines.extend(probe_line);
     let (section, ensemble_lines) = ensemble_section(&r.ensemble, h);
     page.push_str(&section);
     lines.extend(ensemble_lines);
@@ -317,47 +489,71 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
         "R/h",
         &[
             Series::points("laboratory (Chan & Street 1970, Fig. 11)", lab),
-            Series::line_and_points("MPS", r.grid.clone()),
+            Series::line_and_points("MPS, long tank", r.long.grid.clone()),
+            Series::line_and_points("MPS, 3 m tank", r.paper.grid.clone()),
         ],
         Axes::linear().with_legend(LegendPosition::UpperLeft),
     )?;
     page.push_str("![R/h against H/h](runup.png)\n\n");
     page.push_str(&format!(
-        "Wall time of the sweep here: {} s ({} runs).\n",
-        sig(r.wall_s, 3),
-        r.grid.len() + r.failures.len()
+        "Wall time of the sweeps here: long tank {} s ({} runs), 3 m tank {} s ({} runs).\n",
+        sig(r.long.wall_s, 3),
+        r.long.grid.len() + r.long.failures.len(),
+        sig(r.paper.wall_s, 3),
+        r.paper.grid.len() + r.paper.failures.len()
     ));
     crate::report::write_page(&suite.page("runup.md"), &page)?;
     Ok(PageSummary {
         file: "runup.md",
-        title: "Run-up on a vertical wall (docs/method.md §7.3)",
+        title: "Run-up on a vertical wall (docs/method.md §7.3, §7.5)",
         lines,
     })
 }
 
 /// Title, what is compared and the settings.
-fn intro(spacing: f64, depth: f64, data: &RunupData) -> String {
+fn intro(r: &RunupResult, data: &RunupData) -> String {
     let mut page =
-        String::from("# Solitary-wave run-up on a vertical wall (docs/method.md §7.3)\n\n");
+        String::from("# Solitary-wave run-up on a vertical wall (docs/method.md §7.3, §7.5)\n\n");
     page.push_str(&format!(
-        "**Compared:** the maximum run-up R (highest fluid particle within 1.5 l0 of the right wall, above still water) \
-         against the laboratory points. **Data:** `data/runup_vertical_wall_experiments.csv` — {} \
+        "**Compared:** the maximum run-up R (the highest wet point of the interpolated free surface on the right wall's inner face, \
+         above still water, docs/method.md §8) against the laboratory points. **Data:** `data/runup_vertical_wall_experiments.csv` — {} \
          **Metric:** the model is run on a grid of H/h and interpolated linearly to each laboratory H/h in {}–{} \
-         (grid gaps ≤ {MAX_GAP}, never extrapolated); RMSE of R/h in units of h and relative RMSE in %. \
+         (grid gaps ≤ {MAX_GAP}, never extrapolated; a grid that spans less is compared over its span); RMSE of R/h in units of h and relative RMSE in %. \
          The paper reports 3.7 % (MPS) and 1 % (SPH, Monaghan & Kos 1999); the data's own scatter floor \
          (best cubic through the 16 points) is {SCATTER_FLOOR} h (docs/method.md §7.3, §9).\n\n\
-         **Settings:** tank 3 m, h = {depth} m, crest starting at x0 = 1.0 m, inviscid, paper's initial velocity, spacing {} m \
-         (h/l0 = {}), quartic spline r_e = 3.1 l0, the number-density PPE source (docs/method.md §3.3), Courant 0.1. \
-         Note the 3 m tank of docs/method.md §7.3 is \
-         shorter than a whole solitary wave (the wave is truncated at both walls, see the scene file), which the laboratory \
-         wave was not.\n\n",
+         **Tanks:** the long tank (docs/method.md §7.5, the headline) holds the whole wave as the laboratory flume did: the crest starts at \
+         x0 = d, the distance at which η falls to 1 % of H (d = acosh(10)/k, k = sqrt(3H/(4h³)), rounded up to a spacing), the right wall is d beyond it, \
+         and the run ends 1 s after the crest's nominal arrival; spacing {} m (h/l0 = {}). The paper's 3 m tank (docs/method.md §7.3, crest at x0 = 1.0 m) \
+         is shorter than the wave, which is truncated at both walls; it is kept as the reproduction of the paper; spacing {} m (h/l0 = {}).\n\n\
+         **Settings (both):** h = {} m, inviscid, paper's initial velocity, quartic spline r_e = 3.1 l0, the number-density PPE source \
+         (docs/method.md §3.3), Courant 0.1.\n\n",
         data.source.join(" "),
         RANGE.0,
         RANGE.1,
-        sig(spacing, 3),
-        sig(depth / spacing, 3)
+        sig(r.long.spacing, 3),
+        sig(r.depth / r.long.spacing, 3),
+        sig(r.paper.spacing, 3),
+        sig(r.depth / r.paper.spacing, 3),
+        r.depth,
     ));
     page
+}
+
+/// R/h of every run of both tanks (interpolated surface).
+fn runs_table(r: &RunupResult) -> String {
+    let mut ratios: Vec<f64> = r.long.grid.iter().chain(&r.paper.grid).map(|g| g.0).collect();
+    ratios.sort_by(f64::total_cmp);
+    ratios.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let at = |grid: &[(f64, f64)], x: f64| {
+        grid.iter()
+            .find(|g| (g.0 - x).abs() < 1e-9)
+            .map_or("—".to_string(), |g| sig(g.1, 3))
+    };
+    let mut t = Table::new(&["H/h", "R/h long tank", "R/h 3 m tank"]);
+    for x in ratios {
+        t.row(&[sig(x, 2), at(&r.long.grid, x), at(&r.paper.grid, x)]);
+    }
+    t.render()
 }
 
 /// The table against the laboratory points and the RMSE line.
@@ -367,7 +563,7 @@ fn lab_section(c: &LabComparison) -> String {
         t.row(&[sig(*x, 2), sig(*l, 3), sig(*m, 3), format!("{:+.3}", m - l)]);
     }
     format!(
-        "\n## Against the laboratory points\n\n{}\n**RMSE = {} h, relative RMSE = {}** over {} points \
+        "{}\n**RMSE = {} h, relative RMSE = {}** over {} points \
          (mean bias {:+.3} h). Beside: paper MPS 3.7 %, SPH 1 %, data scatter floor {SCATTER_FLOOR} h.\n\n",
         t.render(),
         sig(c.rmse, 3),
@@ -377,46 +573,118 @@ fn lab_section(c: &LabComparison) -> String {
     )
 }
 
+/// The 3 m tank read by both probes on the same runs, once; adds the
+/// particle-top RMSE headline.
+fn probes_section(paper: &Sweep, h: &mut Headlines) -> (String, Option<String>) {
+    let mut t = Table::new(&[
+        "H/h",
+        "R/h interpolated surface",
+        "R/h highest particle",
+        "difference",
+    ]);
+    for ((x, a), (_, b)) in paper.grid.iter().zip(&paper.grid_particle) {
+        t.row(&[sig(*x, 2), sig(*a, 3), sig(*b, 3), format!("{:+.3}", a - b)]);
+    }
+    let rmse_of = |c: &Result<LabComparison, String>| {
+        c.as_ref()
+            .map_or_else(|e| format!("none ({e})"), |c| format!("{} h", sig(c.rmse, 3)))
+    };
+    let mut page = format!(
+        "## The two probes on the same runs (3 m tank)\n\n\
+         The interpolated surface (fluid fraction of the main body crossing 1/2, docs/method.md §8) against the former reading, the highest \
+         fluid particle within 1.5 l0 of the wall (surface = \"particle_top\"), on the same runs. \
+         Below this table the page uses the interpolated surface only.\n\n{}\n\
+         RMSE against the laboratory points: interpolated surface {}, highest particle {}.\n\n",
+        t.render(),
+        rmse_of(&paper.lab),
+        rmse_of(&paper.lab_particle),
+    );
+    let line = paper.lab_particle.as_ref().ok().map(|c| {
+        h.num("runup.paper_tank.particle_top.rmse_h", c.rmse, 3);
+        format!(
+            "3 m tank read by the former particle-top probe on the same runs: RMSE {} h (interpolated surface: {}).",
+            sig(c.rmse, 3),
+            rmse_of(&paper.lab)
+        )
+    });
+    if line.is_none() {
+        page.push('\n');
+    }
+    (page, line)
+}
+
+/// Mean and largest of the complete spreads, if any.
+fn mean_max(spreads: &[Option<f64>]) -> Option<(f64, f64)> {
+    let s: Vec<f64> = spreads.iter().flatten().copied().collect();
+    (!s.is_empty()).then(|| {
+        (
+            s.iter().sum::<f64>() / s.len() as f64,
+            s.iter().copied().fold(0.0, f64::max),
+        )
+    })
+}
+
 /// The round-off section of the page and its summary lines; adds the
 /// ensemble headlines.
 fn ensemble_section(e: &Ensemble, h: &mut Headlines) -> (String, Vec<String>) {
-    let mut head = vec!["H/h", "AMG-PCG, 1e-8 (default)"];
+    let mut head = vec!["H/h", "probe", "AMG-PCG, 1e-8 (default)"];
     head.extend(SOLVER_VARIANTS.iter().map(|v| v.0));
     head.push("spread (max − min)");
     let mut t = Table::new(&head);
-    let mut spreads = Vec::new();
-    for ((ratio, row), spread) in e.ratios.iter().zip(&e.members).zip(e.spreads()) {
-        let mut cells = vec![sig(*ratio, 2)];
-        cells.extend(
-            row.iter()
-                .map(|v| v.map_or("stopped".into(), |v| sig(v, 3))),
-        );
-        cells.push(spread.map_or("—".into(), |s| sig(s, 2)));
-        t.row(&cells);
-        spreads.extend(spread);
+    let (spreads, spreads_particle) = (e.spreads(), e.spreads_particle());
+    for (k, ratio) in e.ratios.iter().enumerate() {
+        for (probe, row, spread) in [
+            ("interpolated", &e.members[k], spreads[k]),
+            ("particle top", &e.members_particle[k], spreads_particle[k]),
+        ] {
+            let mut cells = vec![sig(*ratio, 2), probe.to_string()];
+            cells.extend(
+                row.iter()
+                    .map(|v| v.map_or("stopped".into(), |v| sig(v, 3))),
+            );
+            cells.push(spread.map_or("—".into(), |s| sig(s, 2)));
+            t.row(&cells);
+        }
     }
     let mut page = format!(
-        "## Round-off error bar\n\nThe same runs with the PPE solved differently, each to a relative residual of 1e-8 or tighter, \
+        "## Round-off error bar (3 m tank)\n\nThe same runs with the PPE solved differently, each to a relative residual of 1e-8 or tighter, \
          so that only round-off-level detail changes. Inviscid MPS particle motion amplifies such detail, so the spread is \
-         the part of R/h that one run does not determine.\n\n{}\n",
+         the part of R/h that one run does not determine. Each run is read by both probes.\n\n{}\n",
         t.render()
     );
     let mut lines = Vec::new();
-    if !spreads.is_empty() {
-        let max = spreads.iter().copied().fold(0.0, f64::max);
-        let mean = spreads.iter().sum::<f64>() / spreads.len() as f64;
+    if let (Some((mean, max)), Some((mean_p, max_p))) =
+        (mean_max(&spreads), mean_max(&spreads_particle))
+    {
         h.num("runup.ensemble.max_spread_h", max, 2);
         h.num("runup.ensemble.mean_spread_h", mean, 2);
+        h.num("runup.ensemble.particle_top.max_spread_h", max_p, 2);
+        h.num("runup.ensemble.particle_top.mean_spread_h", mean_p, 2);
+        let resolved = if max <= 0.01 {
+            "at most 0.01 h everywhere: one run's R/h is determined to the digitisation uncertainty of the laboratory points, the measurement is no longer the noise"
+        } else {
+            "above 0.01 h somewhere: one run's R/h is not yet determined to the digitisation uncertainty of the laboratory points (±0.01 h)"
+        };
         page.push_str(&format!(
-            "Spread of R/h: mean {} h, largest {} h over {} H/h.",
+            "Spread of R/h over {} H/h: interpolated surface mean {} h, largest {} h; highest particle mean {} h, largest {} h. \
+             The runs are the same, so the difference of the mean spreads, {} h, is the share of the single-particle reading, \
+             and what remains with the interpolated surface, {} h, is the flow's own variation. The interpolated spread is {resolved}.",
+            e.ratios.len(),
             sig(mean, 2),
             sig(max, 2),
-            spreads.len()
+            sig(mean_p, 2),
+            sig(max_p, 2),
+            sig(mean_p - mean, 2),
+            sig(mean, 2),
         ));
         lines.push(format!(
-            "Round-off error bar of one run-up run (3 PPE solver variants): mean spread {} h, largest {} h.",
+            "Round-off error bar of one run-up run ({} PPE solver variants, 3 m tank): mean spread {} h, largest {} h with the interpolated surface; {} h and {} h with the highest particle (the probe's share of the mean: {} h).",
+            SOLVER_VARIANTS.len() + 1,
             sig(mean, 2),
-            sig(max, 2)
+            sig(max, 2),
+            sig(mean_p, 2),
+            sig(max_p, 2),
+            sig(mean_p - mean, 2),
         ));
     }
     if !e.variant_rmse.is_empty() {
@@ -450,19 +718,28 @@ mod tests {
 
     #[test]
     fn round_off_spread_is_found_by_ratio() {
-        let r = RunupResult {
+        let sweep = |tank| Sweep {
+            tank,
             spacing: 0.05,
-            depth: 0.5,
             grid: vec![],
+            grid_particle: vec![],
             failures: vec![],
             wall_s: 0.0,
             lab: Err("none".into()),
+            lab_particle: Err("none".into()),
+        };
+        let members = vec![
+            vec![Some(0.5), Some(0.5), Some(0.5)],
+            vec![Some(1.0), Some(1.5), Some(0.75)],
+        ];
+        let r = RunupResult {
+            depth: 0.5,
+            paper: sweep(Tank::Paper),
+            long: sweep(Tank::Long),
             ensemble: Ensemble {
                 ratios: vec![0.33, 0.41],
-                members: vec![
-                    vec![Some(0.5), Some(0.5), Some(0.5)],
-                    vec![Some(1.0), Some(1.5), Some(0.75)],
-                ],
+                members: members.clone(),
+                members_particle: members,
                 variant_rmse: vec![],
             },
         };
@@ -483,12 +760,49 @@ mod tests {
     #[test]
     fn compare_interpolates_the_model_at_each_laboratory_point() {
         let data = RunupData::parse("H_over_h,R_over_h\n0.30,0.6\n0.35,0.9\n", "t.csv").unwrap();
-        let cmp = compare(&[(0.29, 0.5), (0.33, 0.7), (0.37, 1.1)], &data).unwrap();
+        let cmp = compare(&[(0.29, 0.5), (0.33, 0.7), (0.37, 1.1)], &data, RANGE).unwrap();
         assert_eq!(cmp.len(), 2);
         assert!((cmp[0].2 - 0.55).abs() < 1e-12, "{cmp:?}");
         assert!((cmp[1].2 - 0.9).abs() < 1e-12, "{cmp:?}");
         // A sweep that stops short of a laboratory point refuses to extrapolate.
-        assert!(compare(&[(0.29, 0.5), (0.33, 0.7)], &data).is_err());
+        assert!(compare(&[(0.29, 0.5), (0.33, 0.7)], &data, RANGE).is_err());
+        // Over the span of a shorter grid, only the points inside it count.
+        let short = compare(&[(0.29, 0.5), (0.33, 0.7)], &data, compared_range(&[0.29, 0.33]));
+        assert_eq!(short.unwrap().len(), 1);
+    }
+
+    #[test]
+    fn the_compared_range_is_the_grids_span_within_the_papers() {
+        assert_eq!(compared_range(&[0.41, 0.45, 0.61]), (0.41, 0.61));
+        assert_eq!(compared_range(&[0.2, 0.5, 0.7]), RANGE);
+    }
+
+    #[test]
+    fn the_long_tank_holds_the_whole_wave_to_one_percent() {
+        let (h, g) = (0.5, 9.81);
+        for ratio in [0.29, 0.41, 0.61] {
+            for l0 in [0.025, 0.05] {
+                let t = LongTank::at(h, ratio * h, l0, g);
+                // Closed form: η/H = sech²(k x) with k = sqrt(3 H / (4 h³)).
+                let k = (3.0 * ratio * h / (4.0 * h * h * h)).sqrt();
+                let tail = |x: f64| 1.0 / (k * x).cosh().powi(2);
+                assert!(tail(t.crest_x) <= 0.01 && tail(t.width - t.crest_x) <= 0.01);
+                // d rounded up by less than a spacing, the width a whole number of spacings.
+                assert!(t.crest_x - 10f64.acosh() / k < l0 + 1e-12);
+                assert!(((t.width / l0) - (t.width / l0).round()).abs() < 1e-9);
+                let c = (g * h * (1.0 + ratio)).sqrt();
+                assert!((t.end_time - t.crest_x / c - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn the_long_tank_scene_validates_without_warnings_at_every_height() {
+        for ratio in [0.29, 0.45, 0.61] {
+            let ov = Tank::Long.overrides(ratio, 0.025).unwrap();
+            let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &ov, None).unwrap();
+            assert_eq!(scene.validate().unwrap(), vec![], "H/h = {ratio}");
+        }
     }
 
     #[test]
