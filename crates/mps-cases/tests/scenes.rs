@@ -22,7 +22,14 @@ fn the_shipped_scenes_are_there() {
         .iter()
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
-    for want in ["dam_break", "runup_wall", "solitary_channel", "still_water"] {
+    for want in [
+        "dam_break",
+        "runup_wall",
+        "runup_wall_long",
+        "solitary_channel",
+        "solitary_long",
+        "still_water",
+    ] {
         assert!(names.iter().any(|n| n == want), "{names:?}");
     }
 }
@@ -70,4 +77,38 @@ fn the_channel_scene_takes_the_papers_eddy_viscosity_by_override() {
     .unwrap();
     assert_eq!(s.numerics.method.viscosity.total(), 0.002 + 1e-6);
     s.validate().unwrap();
+}
+
+#[test]
+fn the_long_scenes_hold_the_whole_wave() {
+    // docs/method.md §7.5, §7.6: no truncation warning, and η ≤ 1 % of H at
+    // both walls by the closed form sech²(k (x − x0)), k = sqrt(3 H / (4 h³)).
+    for name in ["runup_wall_long", "solitary_long"] {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.toml"));
+        let scene = Scene::load(&path).unwrap();
+        let warnings = scene.validate().unwrap();
+        assert!(warnings.is_empty(), "{name}: {warnings:?}");
+        let mps_cases::scene::InitialCondition::SolitaryWave {
+            height, crest_x, ..
+        } = scene.fluid.initial
+        else {
+            panic!("{name} is not a solitary wave");
+        };
+        let h = scene.fluid.depth;
+        let k = (3.0 * height / (4.0 * h * h * h)).sqrt();
+        let tail = |dx: f64| 1.0 / (k * dx).cosh().powi(2);
+        assert!(tail(crest_x) <= 0.01, "{name}: left wall");
+        assert!(
+            tail(scene.domain.width - crest_x) <= 0.01,
+            "{name}: right wall"
+        );
+        if name == "solitary_long" {
+            // The front tail at the end, the crest moved on at c = sqrt(g (h + H)).
+            let c = (scene.fluid.gravity * (h + height)).sqrt();
+            let end = crest_x + c * scene.numerics.end_time;
+            assert!(tail(scene.domain.width - end) <= 0.01, "{name}: at the end");
+            // At least two wavelengths 2 d, d = acosh(10) / k.
+            assert!(end - crest_x >= 4.0 * 10f64.acosh() / k, "{name}: distance");
+        }
+    }
 }

@@ -8,6 +8,7 @@
 pub mod convergence;
 pub mod runup;
 pub mod solitary;
+pub mod solitary_long;
 pub mod stability;
 pub mod still;
 pub mod tradeoff;

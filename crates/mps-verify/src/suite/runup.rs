@@ -194,7 +194,10 @@ impl Ensemble {
 
     /// The same for the particle-top readings.
     pub fn spreads_particle(&self) -> Vec<Option<f64>> {
-        self.members_particle.iter().map(|row| spread(row)).collect()
+        self.members_particle
+            .iter()
+            .map(|row| spread(row))
+            .collect()
     }
 }
 
@@ -541,7 +544,13 @@ fn intro(r: &RunupResult, data: &RunupData) -> String {
 
 /// R/h of every run of both tanks (interpolated surface).
 fn runs_table(r: &RunupResult) -> String {
-    let mut ratios: Vec<f64> = r.long.grid.iter().chain(&r.paper.grid).map(|g| g.0).collect();
+    let mut ratios: Vec<f64> = r
+        .long
+        .grid
+        .iter()
+        .chain(&r.paper.grid)
+        .map(|g| g.0)
+        .collect();
     ratios.sort_by(f64::total_cmp);
     ratios.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     let at = |grid: &[(f64, f64)], x: f64| {
@@ -586,8 +595,10 @@ fn probes_section(paper: &Sweep, h: &mut Headlines) -> (String, Option<String>) 
         t.row(&[sig(*x, 2), sig(*a, 3), sig(*b, 3), format!("{:+.3}", a - b)]);
     }
     let rmse_of = |c: &Result<LabComparison, String>| {
-        c.as_ref()
-            .map_or_else(|e| format!("none ({e})"), |c| format!("{} h", sig(c.rmse, 3)))
+        c.as_ref().map_or_else(
+            |e| format!("none ({e})"),
+            |c| format!("{} h", sig(c.rmse, 3)),
+        )
     };
     let mut page = format!(
         "## The two probes on the same runs (3 m tank)\n\n\
@@ -767,7 +778,11 @@ mod tests {
         // A sweep that stops short of a laboratory point refuses to extrapolate.
         assert!(compare(&[(0.29, 0.5), (0.33, 0.7)], &data, RANGE).is_err());
         // Over the span of a shorter grid, only the points inside it count.
-        let short = compare(&[(0.29, 0.5), (0.33, 0.7)], &data, compared_range(&[0.29, 0.33]));
+        let short = compare(
+            &[(0.29, 0.5), (0.33, 0.7)],
+            &data,
+            compared_range(&[0.29, 0.33]),
+        );
         assert_eq!(short.unwrap().len(), 1);
     }
 

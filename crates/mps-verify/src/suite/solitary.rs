@@ -7,7 +7,7 @@
 //! ([`pressure_snapshot`]) of two of them during the run, and returns a
 //! [`SolitaryResult`]; [`render`] writes `solitary.md` and its plots from it.
 
-use super::{scenes, Headlines, Outcome, PageSummary, Suite};
+use super::{scenes, solitary_long, Headlines, Outcome, PageSummary, Suite};
 use crate::plot::{self, Axes, Series};
 use crate::report::{pct, sig, Table};
 use crate::theory;
@@ -31,27 +31,42 @@ pub fn wave_of(scene: &Scene) -> anyhow::Result<(f64, f64, f64, f64)> {
     }
 }
 
-/// Crest (time, x, height) at the listed times of the run's crest probe.
-pub fn crest_track(o: &Outcome) -> anyhow::Result<Vec<(f64, f64, f64)>> {
+/// The crest probe of the scenes: the interpolated surface (docs/method.md §8).
+pub const CREST: &str = "crest";
+/// The former single-particle reading on the same runs.
+pub const CREST_PARTICLE: &str = "crest_particle";
+
+/// Crest (time, x, height) at the listed times of the crest probe `probe`.
+pub fn crest_track_of(o: &Outcome, probe: &str) -> anyhow::Result<Vec<(f64, f64, f64)>> {
     o.completed()?
         .summary
         .probes
         .iter()
         .find_map(|p| match p {
-            ProbeSummary::Crest { at, .. } => {
+            ProbeSummary::Crest { name, at, .. } if name == probe => {
                 Some(at.iter().map(|c| (c.time, c.x, c.height)).collect())
             }
             _ => None,
         })
-        .context("no crest probe")
+        .with_context(|| format!("no crest probe `{probe}`"))
 }
 
-/// Errors at t = 1 s: (crest position error relative to the distance
-/// travelled c t, crest height error relative to H).
+/// Crest (time, x, height) at the listed times of the run's crest probe ([`CREST`]).
+pub fn crest_track(o: &Outcome) -> anyhow::Result<Vec<(f64, f64, f64)>> {
+    crest_track_of(o, CREST)
+}
+
+/// Errors at t = 1 s of [`CREST`]: (crest position error relative to the
+/// distance travelled c t, crest height error relative to H).
 pub fn crest_errors(o: &Outcome, scene: &Scene) -> anyhow::Result<(f64, f64)> {
+    crest_errors_of(o, scene, CREST)
+}
+
+/// [`crest_errors`] of the crest probe `probe`.
+pub fn crest_errors_of(o: &Outcome, scene: &Scene, probe: &str) -> anyhow::Result<(f64, f64)> {
     let (h, hh, x0, g) = wave_of(scene)?;
     let c = theory::celerity(g, h, hh);
-    let (t, x, height) = *crest_track(o)?
+    let (t, x, height) = *crest_track_of(o, probe)?
         .iter()
         .find(|(t, ..)| (*t - 1.0).abs() < 1e-9)
         .context("no crest at t = 1 s")?;
@@ -64,12 +79,17 @@ pub const FIT_WINDOW: (f64, f64) = (0.2, 1.0);
 /// Celerity from a least-squares line through the crest track x(t) in
 /// [`FIT_WINDOW`] (the crest probe's series, every sampled step), m/s.
 pub fn fitted_celerity(o: &Outcome) -> anyhow::Result<f64> {
-    let Some(ProbeRecord::Crest { samples, .. }) = o.completed()?.probe("crest") else {
-        anyhow::bail!("run `{}` has no crest probe `crest`", o.label);
+    fitted_celerity_over(o, FIT_WINDOW)
+}
+
+/// [`fitted_celerity`] over the time window `window`, s.
+pub fn fitted_celerity_over(o: &Outcome, window: (f64, f64)) -> anyhow::Result<f64> {
+    let Some(ProbeRecord::Crest { samples, .. }) = o.completed()?.probe(CREST) else {
+        anyhow::bail!("run `{}` has no crest probe `{CREST}`", o.label);
     };
     let (ts, xs): (Vec<f64>, Vec<f64>) = samples
         .iter()
-        .filter(|c| c.time >= FIT_WINDOW.0 && c.time <= FIT_WINDOW.1 && c.x.is_finite())
+        .filter(|c| c.time >= window.0 && c.time <= window.1 && c.x.is_finite())
         .map(|c| (c.time, c.x))
         .unzip();
     let line = crate::metrics::polyfit(&ts, &xs, 1)?;
@@ -168,6 +188,9 @@ pub struct CrestFigures {
     pub height_error: f64,
     /// Celerity fitted to the crest track over [`FIT_WINDOW`], m/s.
     pub fitted_celerity: f64,
+    /// Position and height errors at t = 1 s read by [`CREST_PARTICLE`]
+    /// on the same run.
+    pub particle_errors: Option<(f64, f64)>,
 }
 
 /// The pressure field of a run at one instant.
@@ -198,6 +221,8 @@ pub struct SolitaryResult {
     pub pressure: Vec<Result<PressureSnapshot, String>>,
     /// The run folders, relative to the workspace root when inside it.
     pub runs_dir: String,
+    /// The long channel (docs/method.md §7.6).
+    pub long: solitary_long::LongChannelResult,
 }
 
 /// Time of the pressure snapshots, s.
@@ -250,6 +275,7 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
                     position_error,
                     height_error,
                     fitted_celerity: fitted_celerity(&o)?,
+                    particle_errors: crest_errors_of(&o, &scene, CREST_PARTICLE).ok(),
                 })
             }
             Err(_) => None,
@@ -274,6 +300,7 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
         runs,
         pressure,
         runs_dir: super::workspace_relative(&suite.work),
+        long: solitary_long::compute(suite)?,
     })
 }
 
@@ -317,8 +344,8 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
     page.push_str(&format!(
         "**Compared:** crest position and height of the simulated wave at t = 0.24, 0.51, 0.75, 1.0 s against the \
          non-dissipative theory of docs/method.md §6: the crest moves at c = sqrt(g (h + H)) = {} m/s and keeps its height H. \
-         The crest is the vertex of a least-squares parabola through the tops of the lattice columns near the highest \
-         point (sub-spacing, `mps_cases::probe::crest_fit`, docs/method.md §8).\n\n\
+         The crest is read from the interpolated free surface (the fluid fraction of the main body crossing 1/2 on vertical \
+         lines, its highest point refined to sub-spacing, docs/method.md §8).\n\n\
          **Settings:** channel 7.5 m, h = {} m, H = {} m (H/h = {}), crest at x0 = {} m, spacing l0 = {} m \
          (h/l0 = {}), quartic spline, r_e = 3.1 l0, Courant number 0.1, the number-density PPE source (docs/method.md §3.3), collision 0.5 l0. \
          Position errors are given relative to the distance travelled c t, so they measure the celerity.\n\n",
@@ -330,8 +357,10 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
         sig(r.spacing, 3),
         sig(w.depth / r.spacing, 3),
     ));
-    let summary_lines = crest_headlines(&r.runs, h);
-    page.push_str("## Crest against theory\n\n");
+    let mut summary_lines = crest_headlines(&r.runs, h);
+    page.push_str("## The two crest probes on the same runs\n\n");
+    page.push_str(&probes_table(&r.runs));
+    page.push_str("\n## Crest against theory\n\n");
     page.push_str(&crest_table(&r.runs));
     page.push_str(&format!(
         "\nThe crest position at one instant jumps by up to a spacing as the ragged surface changes which column is \
@@ -339,7 +368,7 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
          the steadier measure:\n\n{}\n",
         celerity_table(&r.runs)
     ));
-    page.push_str("\n## Free-surface profiles\n\nDots: tops of the lattice columns of the simulated fluid (η above still water); lines: the theoretical solitary wave at x0 + c t with height H.\n\n");
+    page.push_str("\n## Free-surface profiles\n\nDots: the simulated free surface on each lattice column (η above still water, the interpolated surface of docs/method.md §8); lines: the theoretical solitary wave at x0 + c t with height H.\n\n");
     for run in r.runs.iter().take(2).filter(|run| !run.profiles.is_empty()) {
         let file = format!("solitary_profiles_{}.png", run.label);
         plot_profiles(run, &suite.page(&file))?;
@@ -347,6 +376,9 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
     }
     page.push_str("## Pressure field at t = 0.81 s\n\nParticles coloured by pressure (fluid and wall particles). docs/method.md §7.2 expects, with eddy viscosity, pressure rising smoothly in layers from the surface to the bottom with a high-pressure zone under the crest, and a noisy field without it.\n\n");
     page.push_str(&pressure_section(r, suite));
+    let (long_section, long_lines) = solitary_long::section(&r.long, suite, h)?;
+    page.push_str(&long_section);
+    summary_lines.extend(long_lines);
     page.push_str("## The initial velocity (docs/method.md §6)\n\nThe paper's u = (η/h) sqrt(g h) is larger than the mass-consistent u = c η/(h + η) by sqrt(1 + H/h) at the crest (");
     page.push_str(&pct((1.0 + w.height / w.depth).sqrt() - 1.0, 0));
     page.push_str(" here). The rows of the table above with \"mass-consistent velocity\" show what the choice changes for the crest.\n\n");
@@ -412,6 +444,38 @@ fn pressure_section(r: &SolitaryResult, suite: &Suite) -> String {
         }
     }
     page
+}
+
+/// Crest errors at t = 1 s read by both crest probes on the same runs (Markdown).
+fn probes_table(runs: &[ChannelRun]) -> String {
+    let mut t = Table::new(&[
+        "run",
+        "position error / (c t), interpolated surface",
+        "highest particle",
+        "height error / H, interpolated surface",
+        "highest particle",
+    ]);
+    for run in runs {
+        let Some(f) = &run.figures else { continue };
+        let (pp, ph) = f
+            .particle_errors
+            .map_or(("—".into(), "—".into()), |(p, h)| {
+                (pct(p, 2), pct(h, 1))
+            });
+        t.row(&[
+            run.title.to_string(),
+            pct(f.position_error, 2),
+            pp,
+            pct(f.height_error, 1),
+            ph,
+        ]);
+    }
+    format!(
+        "The crest at t = 1 s read from the interpolated free surface (fluid fraction crossing 1/2, the default, docs/method.md §8) and by the \
+         former reading, the parabola through the tops of the lattice columns (surface = \"particle_top\"), on the same runs. Below this \
+         table the page uses the interpolated surface only.\n\n{}",
+        t.render()
+    )
 }
 
 /// The fitted celerities against theory (Markdown).
