@@ -223,7 +223,7 @@ pub fn section(
         "distance travelled (m)",
         "crest height / H",
         &[
-            Series::line(
+            Series::points(
                 "crest tracker, every sampled step",
                 per_h(run.heights.clone()),
             ),
