@@ -45,6 +45,7 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::probe::{
     CrestSpec, PressureEstimator, PressureSpec, ProfileSpec, RunupSpec, SurgeFrontSpec,
+    WallForceSpec,
 };
 use crate::solitary::SolitaryWave;
 
@@ -245,6 +246,8 @@ pub enum ProbeSpec {
     Pressure(PressureSpec),
     /// Leading edge of the main fluid body.
     SurgeFront(SurgeFrontSpec),
+    /// Horizontal force of the water on a wall.
+    WallForce(WallForceSpec),
 }
 
 impl ProbeSpec {
@@ -256,16 +259,18 @@ impl ProbeSpec {
             ProbeSpec::Profile(s) => &s.name,
             ProbeSpec::Pressure(s) => &s.name,
             ProbeSpec::SurgeFront(s) => &s.name,
+            ProbeSpec::WallForce(s) => &s.name,
         }
     }
 
-    /// The listed times of the probe, s (empty for run-up and pressure).
+    /// The listed times of the probe, s (empty for run-up, pressure and
+    /// wall force).
     pub fn times(&self) -> &[f64] {
         match self {
             ProbeSpec::Crest(s) => &s.times,
             ProbeSpec::Profile(s) => &s.times,
             ProbeSpec::SurgeFront(s) => &s.times,
-            ProbeSpec::Runup(_) | ProbeSpec::Pressure(_) => &[],
+            ProbeSpec::Runup(_) | ProbeSpec::Pressure(_) | ProbeSpec::WallForce(_) => &[],
         }
     }
 }

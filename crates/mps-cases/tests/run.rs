@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use mps_cases::probe::{pressure_at, ProbeRecord};
+use mps_cases::probe::{pressure_at, wall_force, ProbeRecord};
 use mps_cases::run::{run, RunError, RunOptions};
 use mps_cases::scene::PressureEstimator;
 use mps_cases::Scene;
@@ -52,6 +52,11 @@ average = [0.02, 0.06]
 kind = "surge_front"
 name = "front"
 times = [0.03]
+
+[[probes]]
+kind = "wall_force"
+name = "force"
+wall = "right"
 
 [output]
 sample_interval = 0.02
@@ -154,6 +159,10 @@ fn a_run_writes_series_snapshots_and_summary() {
     );
     rows(&out.join("bed.csv"), &["time_s", "pressure_Pa"]);
     rows(&out.join("front.csv"), &["time_s", "front_x_m"]);
+    rows(
+        &out.join("force.csv"),
+        &["time_s", "force_N/m", "max_force_N/m"],
+    );
     for t in ["0.0200", "0.0600"] {
         let prof = rows(&out.join(format!("profile_t{t}.csv")), &["x_m", "eta_m"]);
         // One row per lattice column holding fluid (59 at the start; a
@@ -182,6 +191,18 @@ fn a_run_writes_series_snapshots_and_summary() {
     );
     assert!(avg["mean_pa"].as_f64().unwrap() > 0.0);
     assert_eq!(probes[4]["at"][0]["time"], 0.03);
+    // The wall force's reference is ρ g h² / 2 at h = 0.3 m; the wave's tail
+    // raises the water at the right wall, so the maximum is a positive force.
+    assert_eq!(probes[5]["kind"], "wall_force");
+    let hydrostatic = probes[5]["hydrostatic_n_per_m"].as_f64().unwrap();
+    assert!(
+        (hydrostatic - 0.5 * 1000.0 * 9.81 * 0.09).abs() < 1e-9,
+        "{hydrostatic}"
+    );
+    assert!(probes[5]["max_n_per_m"].as_f64().unwrap() > 0.0);
+    let ratio = probes[5]["max_over_hydrostatic"].as_f64().unwrap();
+    let max = probes[5]["max_n_per_m"].as_f64().unwrap();
+    assert!((ratio - max / hydrostatic).abs() < 1e-12);
 }
 
 #[test]
@@ -198,6 +219,7 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
     .unwrap();
     let mut steps = Vec::new();
     let mut bed = Vec::new();
+    let mut force = Vec::new();
     let mut observer = |sim: &Simulation, rec: &StepRecord| {
         assert_eq!(sim.time(), rec.time);
         steps.push(rec.step);
@@ -209,6 +231,8 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
             2.5 * 0.05,
             PressureEstimator::LinearFit,
         ));
+        // The scene's wall-force probe "force", on the right wall at x = 3.0.
+        force.push(wall_force(&sim.particles, 3.0, 0.05));
     };
     let out = dir.path().join("observed");
     let observed = run(
@@ -247,7 +271,10 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
         .collect();
     assert_eq!(g, typed);
     let names: Vec<&str> = observed.probes.iter().map(|p| p.name()).collect();
-    assert_eq!(names, ["crest", "profile", "runup", "bed", "front"]);
+    assert_eq!(
+        names,
+        ["crest", "profile", "runup", "bed", "front", "force"]
+    );
     for record in &observed.probes {
         let name = record.name();
         let csv = |header: &[&str]| rows(&out.join(format!("{name}.csv")), header);
@@ -276,6 +303,15 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
             ProbeRecord::SurgeFront { samples, .. } => {
                 let typed: Vec<Vec<f64>> = samples.iter().map(|f| vec![f.time, f.x]).collect();
                 assert_eq!(csv(&["time_s", "front_x_m"]), typed);
+            }
+            ProbeRecord::WallForce { samples, .. } => {
+                let typed: Vec<Vec<f64>> = samples
+                    .iter()
+                    .map(|f| vec![f.time, f.force, f.max_force])
+                    .collect();
+                assert_eq!(csv(&["time_s", "force_N/m", "max_force_N/m"]), typed);
+                // The last row is the last step's state, as the observer saw it.
+                assert_eq!(samples.last().map(|f| f.force), force.last().copied());
             }
             ProbeRecord::Profile { profiles, .. } => {
                 let times: Vec<f64> = profiles.iter().map(|p| p.time).collect();

@@ -546,6 +546,10 @@ average = [0.1, 0.4]
 kind = "surge_front"
 name = "f"
 times = [0.25]
+[[probes]]
+kind = "wall_force"
+name = "w"
+wall = "left"
 "#;
 
 #[test]
@@ -579,11 +583,26 @@ fn unknown_probe_kinds_keys_and_walls_are_errors_naming_them() {
             "wall",
         ),
         ("kind = \"runup\"\nname = \"r\"\nwall = \"top\"", "top"),
+        (
+            "kind = \"wall_force\"\nname = \"w\"\nwall = \"right\"\nband = 2",
+            "band",
+        ),
     ] {
         let text = format!("{BASE}\n[[probes]]\n{table}\n");
         let err = Scene::from_toml_str(&text).unwrap_err().to_string();
         assert!(err.contains(named), "{err}");
     }
+    // A wall force on a wall that does not exist says which walls do; one
+    // without a wall says the field is missing.
+    let bad = format!("{BASE}\n[[probes]]\nkind = \"wall_force\"\nname = \"w\"\nwall = \"top\"\n");
+    let err = Scene::from_toml_str(&bad).unwrap_err().to_string();
+    assert!(
+        err.contains("top") && err.contains("left") && err.contains("right"),
+        "{err}"
+    );
+    let none = format!("{BASE}\n[[probes]]\nkind = \"wall_force\"\nname = \"w\"\n");
+    let err = Scene::from_toml_str(&none).unwrap_err().to_string();
+    assert!(err.contains("wall"), "{err}");
     // An override of a probe's unknown key is refused by name as well.
     let mut s = Scene::from_toml_str(&format!("{BASE}{ALL_PROBES}")).unwrap();
     let err = s

@@ -268,6 +268,19 @@ fn print_summary(s: &Summary, dir: &std::path::Path) {
                     println!("  {name}: t = {:.4} s  front x = {:.4} m", f.time, f.x);
                 }
             }
+            ProbeSummary::WallForce {
+                name,
+                max_n_per_m,
+                time_of_max,
+                hydrostatic_n_per_m,
+                ..
+            } => {
+                if let (Some(f), Some(t)) = (max_n_per_m, time_of_max) {
+                    println!(
+                        "  {name}: max wall force {f:.1} N/m at t = {t:.4} s (hydrostatic ρ g h²/2 = {hydrostatic_n_per_m:.1} N/m)"
+                    );
+                }
+            }
         }
     }
 }

@@ -6,7 +6,7 @@
 //! ([`ProbeSummary`]) and to its typed series in memory ([`ProbeRecord`]).
 //! The observables themselves are pure functions of the particle state
 //! ([`main_body`], [`surface_profile`], [`crest_fit`], [`runup`],
-//! [`pressure_at`], [`surge_front`], [`global`]).
+//! [`pressure_at`], [`surge_front`], [`global`], [`wall_force`]).
 //!
 //! Elevations are measured above a still-water level passed in (the
 //! lattice level of the scene, [`crate::Scene::still_level`]); positions are
@@ -22,6 +22,7 @@ mod profile;
 mod runup;
 mod surge_front;
 mod tracker;
+mod wall_force;
 
 use std::path::Path;
 
@@ -40,6 +41,7 @@ pub use pressure::{
 pub use profile::{ProfileAt, ProfileSample, ProfileSpec};
 pub use runup::{runup, RunupSample, RunupSpec};
 pub use surge_front::{surge_front, FrontAt, SurgeFrontSpec};
+pub use wall_force::{hydrostatic_force, wall_force, WallForceSample, WallForceSpec};
 
 /// One probe of a run (see the [module docs](self)). The runner calls, in
 /// this order: [`sample`](Self::sample) and [`start`](Self::start) at t = 0;
@@ -92,6 +94,7 @@ pub fn build(
         ProbeSpec::Profile(s) => Box::new(profile::ProfileProbe::new(s)),
         ProbeSpec::Pressure(s) => Box::new(pressure::PressureProbe::new(s, ctx, out)?),
         ProbeSpec::SurgeFront(s) => Box::new(surge_front::probe(s, ctx, out)?),
+        ProbeSpec::WallForce(s) => Box::new(wall_force::WallForceProbe::new(s, scene, ctx, out)?),
     })
 }
 
@@ -104,6 +107,7 @@ impl ProbeSpec {
             ProbeSpec::Runup(s) => s.check(at),
             ProbeSpec::Profile(s) => s.check(at),
             ProbeSpec::Pressure(s) => s.check(at),
+            ProbeSpec::WallForce(_) => Ok(()),
         }
     }
 }
@@ -345,6 +349,23 @@ pub enum ProbeSummary {
         /// Front at the end of the run.
         last: Option<FrontAt>,
     },
+    /// Force of the water on a wall.
+    WallForce {
+        /// Probe name.
+        name: String,
+        /// Which wall.
+        wall: WallSide,
+        /// Largest force over every step, N/m.
+        max_n_per_m: Option<f64>,
+        /// Time of the maximum, s.
+        time_of_max: Option<f64>,
+        /// ρ g h² / 2 at the still level h of the lattice, N/m.
+        hydrostatic_n_per_m: f64,
+        /// Largest force / the hydrostatic one (absent on a dry bed).
+        max_over_hydrostatic: Option<f64>,
+        /// Force at the end of the run, N/m.
+        last: Option<f64>,
+    },
 }
 
 /// The series a probe recorded, typed: the rows of its CSV file(s).
@@ -385,6 +406,13 @@ pub enum ProbeRecord {
         /// The rows of `NAME.csv`.
         samples: Vec<FrontAt>,
     },
+    /// Wall force: the force and its running maximum at every sampled row.
+    WallForce {
+        /// Probe name.
+        name: String,
+        /// The rows of `NAME.csv`.
+        samples: Vec<WallForceSample>,
+    },
 }
 
 impl ProbeRecord {
@@ -395,7 +423,8 @@ impl ProbeRecord {
             | ProbeRecord::Runup { name, .. }
             | ProbeRecord::Profile { name, .. }
             | ProbeRecord::Pressure { name, .. }
-            | ProbeRecord::SurgeFront { name, .. } => name,
+            | ProbeRecord::SurgeFront { name, .. }
+            | ProbeRecord::WallForce { name, .. } => name,
         }
     }
 }

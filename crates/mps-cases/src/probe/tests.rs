@@ -306,3 +306,69 @@ fn pressure_does_not_depend_on_the_cell_size_of_the_field() {
         }
     }
 }
+
+/// A tank of `Tank` lattice particles with still water `h` deep.
+fn tank_with_water(h: f64) -> (mps_core::geometry::Tank, Particles) {
+    let tank = mps_core::geometry::Tank {
+        width: 1.0,
+        wall_height: 0.8,
+        l0: 0.025,
+        dummy_layers: 2,
+    };
+    let mut p = Particles::new();
+    tank.add_fluid(&mut p, 0.0, tank.width, |_| h, |_, _| Vec2::zeros());
+    tank.add_walls(&mut p);
+    (tank, p)
+}
+
+#[test]
+fn wall_force_of_lattice_hydrostatics_is_rho_g_h2_over_2() {
+    // p = ρ g (h + l0/2 − y), clamped at 0 above the lattice surface
+    // h + l0/2: the midpoint rule over the wall's segments is exact.
+    let (rho_g, h) = (1000.0 * 9.81, 0.5);
+    let (tank, mut p) = tank_with_water(h);
+    let l0 = tank.l0;
+    for i in 0..p.len() {
+        p.pressure[i] = (rho_g * (h + 0.5 * l0 - p.pos[i].y)).max(0.0);
+    }
+    let exact = 0.5 * rho_g * h * h;
+    assert_eq!(hydrostatic_force(rho_g, h), exact);
+    for wall_x in [0.0, tank.width] {
+        let f = wall_force(&p, wall_x, l0);
+        assert!(
+            ((f - exact) / exact).abs() < 1e-12,
+            "{wall_x}: {f} vs {exact}"
+        );
+    }
+}
+
+#[test]
+fn wall_force_integrates_a_linear_pressure_exactly_and_reads_only_that_wall() {
+    let (tank, mut p) = tank_with_water(0.5);
+    let (l0, right) = (tank.l0, tank.width);
+    // A linear pressure a + b y on the right wall's column; everything else
+    // (fluid next to it, its corner on the bed row, the dummies behind it,
+    // the bed and the left wall) carries a large pressure that must not count.
+    let (a, b) = (3000.0, -2500.0);
+    let mut top: f64 = 0.0;
+    for i in 0..p.len() {
+        let at = p.pos[i];
+        let on_wall = p.kind[i] == Kind::Wall && (at.x - right).abs() < 1e-9 && at.y > 0.5 * l0;
+        p.pressure[i] = if on_wall {
+            top = top.max(at.y);
+            a + b * at.y
+        } else {
+            1.0e6
+        };
+    }
+    // The segments cover the wall face from l0/2 to the top row + l0/2.
+    let (y1, y2) = (0.5 * l0, top + 0.5 * l0);
+    let exact = a * (y2 - y1) + 0.5 * b * (y2 * y2 - y1 * y1);
+    let f = wall_force(&p, right, l0);
+    assert!(((f - exact) / exact).abs() < 1e-12, "{f} vs {exact}");
+    // The left wall reads only its own column: 1e6 Pa on each of its rows.
+    let rows = (tank.wall_height / l0).round();
+    let left = wall_force(&p, 0.0, l0);
+    assert!((left - 1.0e6 * rows * l0).abs() < 1e-6, "{left}");
+    assert_eq!(wall_force(&p, 0.5, l0), 0.0, "no wall mid-tank");
+}
