@@ -1,21 +1,31 @@
 //! Reference data: laboratory maximum run-up of a solitary wave on a
-//! vertical wall (`docs/method.md` §7.3).
+//! vertical wall (`docs/method.md` §7.3), and the surge front of a dam
+//! break (§7.4).
 //!
-//! The data live in `data/runup_vertical_wall_experiments.csv`, a CSV with
-//! `#` header lines that state the source (Chan & Street 1970, J. Comput.
-//! Phys. 6:68–94, Fig. 11), how it was digitised and its uncertainty,
-//! followed by the columns `H_over_h,R_over_h`. The same file is compiled
-//! into the crate ([`RunupData::embedded`]) so the harness runs from any
-//! directory.
+//! The run-up data live in `data/runup_vertical_wall_experiments.csv`, a
+//! CSV with `#` header lines that state the source (Chan & Street 1970,
+//! J. Comput. Phys. 6:68–94, Fig. 11), how it was digitised and its
+//! uncertainty, followed by the columns `H_over_h,R_over_h`. The dam-break
+//! front lives in `data/martin_moyce_1952_n2_2_front.csv` (Martin & Moyce
+//! 1952, the column of aspect ratio n² = 2), `#` header lines with its
+//! source and normalisation, then the columns `T,Z`. Both files are
+//! compiled into the crate ([`RunupData::embedded`],
+//! [`SurgeFrontData::embedded`]) so the harness runs from any directory.
 
 use std::path::Path;
 
+use serde::de::DeserializeOwned;
 use serde::Deserialize;
 
 /// Path of the run-up data relative to the workspace root.
 pub const RUNUP_CSV: &str = "data/runup_vertical_wall_experiments.csv";
 
 const RUNUP_CSV_TEXT: &str = include_str!("../../../data/runup_vertical_wall_experiments.csv");
+
+/// Path of the dam-break surge-front data relative to the workspace root.
+pub const SURGE_FRONT_CSV: &str = "data/martin_moyce_1952_n2_2_front.csv";
+
+const SURGE_FRONT_CSV_TEXT: &str = include_str!("../../../data/martin_moyce_1952_n2_2_front.csv");
 
 /// Why reference data could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -89,12 +99,8 @@ impl RunupData {
     /// a finite positive number, or there are no rows; the error names the
     /// file and the line.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ReferenceError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ReferenceError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        Self::parse(&text, &path.display().to_string())
+        let (text, origin) = read(path.as_ref())?;
+        Self::parse(&text, &origin)
     }
 
     /// The copy of [`RUNUP_CSV`] compiled into the crate.
@@ -111,49 +117,10 @@ impl RunupData {
     /// # Errors
     /// As [`RunupData::load`].
     pub fn parse(text: &str, origin: &str) -> Result<Self, ReferenceError> {
-        let source = text
-            .lines()
-            .filter_map(|l| l.strip_prefix('#'))
-            .map(|l| l.strip_prefix(' ').unwrap_or(l).trim_end().to_string())
-            .collect();
-        let mut reader = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let csv_error = |e: csv::Error| ReferenceError::Csv {
-            path: origin.to_string(),
-            line: e.position().map_or(0, |p| p.line()),
-            message: e.to_string(),
-        };
-        let headers = reader.headers().map_err(csv_error)?.clone();
-        let mut points = Vec::new();
-        for record in reader.records() {
-            let record = record.map_err(csv_error)?;
-            let line = record.position().map_or(0, |p| p.line());
-            let point: RunupPoint =
-                record
-                    .deserialize(Some(&headers))
-                    .map_err(|e| ReferenceError::Csv {
-                        path: origin.to_string(),
-                        line,
-                        message: e.to_string(),
-                    })?;
-            for (name, v) in [("H_over_h", point.h_over_h), ("R_over_h", point.r_over_h)] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(ReferenceError::Invalid {
-                        path: origin.to_string(),
-                        line,
-                        reason: format!("{name} = {v} is not a finite positive number"),
-                    });
-                }
-            }
-            points.push(point);
-        }
-        if points.is_empty() {
-            return Err(ReferenceError::Empty {
-                path: origin.to_string(),
-            });
-        }
+        let (source, rows) = parse_points(text, origin, |p: &RunupPoint| {
+            [("H_over_h", p.h_over_h), ("R_over_h", p.r_over_h)]
+        })?;
+        let points = rows.into_iter().map(|(_, p)| p).collect();
         Ok(Self { source, points })
     }
 
@@ -181,6 +148,143 @@ impl RunupData {
             .filter(|p| p.h_over_h >= lo && p.h_over_h <= hi)
             .copied()
             .collect()
+    }
+}
+
+/// The text of the file `path` and its name for errors.
+fn read(path: &Path) -> Result<(String, String), ReferenceError> {
+    let origin = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((text, origin)),
+        Err(source) => Err(ReferenceError::Io {
+            path: origin,
+            source,
+        }),
+    }
+}
+
+/// The `#` header lines (without the leading `# `) and the rows of a CSV
+/// with their 1-based line numbers; every value of a row, named by
+/// `values`, must be a finite positive number. `origin` names the text in
+/// errors.
+fn parse_points<T: DeserializeOwned, const N: usize>(
+    text: &str,
+    origin: &str,
+    values: impl Fn(&T) -> [(&'static str, f64); N],
+) -> Result<(Vec<String>, Vec<(u64, T)>), ReferenceError> {
+    let source = text
+        .lines()
+        .filter_map(|l| l.strip_prefix('#'))
+        .map(|l| l.strip_prefix(' ').unwrap_or(l).trim_end().to_string())
+        .collect();
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let csv_error = |e: csv::Error| ReferenceError::Csv {
+        path: origin.to_string(),
+        line: e.position().map_or(0, |p| p.line()),
+        message: e.to_string(),
+    };
+    let headers = reader.headers().map_err(csv_error)?.clone();
+    let mut points = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(csv_error)?;
+        let line = record.position().map_or(0, |p| p.line());
+        let point: T = record
+            .deserialize(Some(&headers))
+            .map_err(|e| ReferenceError::Csv {
+                path: origin.to_string(),
+                line,
+                message: e.to_string(),
+            })?;
+        for (name, v) in values(&point) {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ReferenceError::Invalid {
+                    path: origin.to_string(),
+                    line,
+                    reason: format!("{name} = {v} is not a finite positive number"),
+                });
+            }
+        }
+        points.push((line, point));
+    }
+    if points.is_empty() {
+        return Err(ReferenceError::Empty {
+            path: origin.to_string(),
+        });
+    }
+    Ok((source, points))
+}
+
+/// One point of a dam-break surge front, in the normalisation of Martin &
+/// Moyce (1952): L the initial column width, n² its height over L.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+pub struct SurgeFrontPoint {
+    /// Time T = n t sqrt(g / L) (dimensionless; t sqrt(2 g / L) for
+    /// n² = 2); CSV column `T`.
+    #[serde(rename = "T")]
+    pub t: f64,
+    /// Front distance from the back wall over L, Z = x / L; CSV column `Z`.
+    #[serde(rename = "Z")]
+    pub z: f64,
+}
+
+/// The dam-break surge front of Martin & Moyce (1952), column of aspect
+/// ratio n² = 2: its provenance and its points in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurgeFrontData {
+    /// The `#` header lines without the leading `# `: citation,
+    /// normalisation, where the numbers were taken from. Reports should
+    /// quote them.
+    pub source: Vec<String>,
+    /// The measurements, in increasing T.
+    pub points: Vec<SurgeFrontPoint>,
+}
+
+impl SurgeFrontData {
+    /// Reads the data from a CSV file with `#` comment lines and the
+    /// columns `T,Z`.
+    ///
+    /// # Errors
+    /// As [`RunupData::load`], and T not strictly increasing.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ReferenceError> {
+        let (text, origin) = read(path.as_ref())?;
+        Self::parse(&text, &origin)
+    }
+
+    /// The copy of [`SURGE_FRONT_CSV`] compiled into the crate.
+    ///
+    /// # Panics
+    /// Only if the compiled-in file is malformed, which the tests rule out.
+    pub fn embedded() -> Self {
+        Self::parse(
+            SURGE_FRONT_CSV_TEXT,
+            &format!("{SURGE_FRONT_CSV} (embedded)"),
+        )
+        .unwrap_or_else(|e| panic!("embedded surge-front data: {e}"))
+    }
+
+    /// Parses CSV text; `origin` names it in errors.
+    ///
+    /// # Errors
+    /// As [`SurgeFrontData::load`].
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ReferenceError> {
+        let (source, rows) =
+            parse_points(text, origin, |p: &SurgeFrontPoint| [("T", p.t), ("Z", p.z)])?;
+        // The page interpolates the model at each T: distinct times, in order.
+        if let Some(w) = rows.windows(2).find(|w| w[1].1.t <= w[0].1.t) {
+            return Err(ReferenceError::Invalid {
+                path: origin.to_string(),
+                line: w[1].0,
+                reason: format!(
+                    "T = {} does not increase on the previous row's T = {}",
+                    w[1].1.t, w[0].1.t
+                ),
+            });
+        }
+        let points = rows.into_iter().map(|(_, p)| p).collect();
+        Ok(Self { source, points })
     }
 }
 
@@ -242,6 +346,39 @@ mod tests {
             .join("../..")
             .join(RUNUP_CSV);
         assert_eq!(RunupData::load(path).unwrap(), RunupData::embedded());
+    }
+
+    #[test]
+    fn embedded_surge_front_parses_is_monotone_and_quotes_its_source() {
+        let data = SurgeFrontData::embedded();
+        assert_eq!(data.points.len(), 15);
+        assert_eq!(data.points[0], SurgeFrontPoint { t: 0.41, z: 1.11 });
+        assert_eq!(data.points[14], SurgeFrontPoint { t: 3.33, z: 4.11 });
+        // The front only advances: T and Z both increase.
+        assert!(data
+            .points
+            .windows(2)
+            .all(|w| w[1].t > w[0].t && w[1].z > w[0].z));
+        assert!(data
+            .source
+            .iter()
+            .any(|l| l.contains("Martin") && l.contains("Moyce")));
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../..")
+            .join(SURGE_FRONT_CSV);
+        assert_eq!(SurgeFrontData::load(path).unwrap(), data);
+    }
+
+    #[test]
+    fn surge_front_times_must_increase() {
+        let err = SurgeFrontData::parse("T,Z\n0.5,1.2\n0.5,1.3\n", "t.csv").unwrap_err();
+        assert!(
+            matches!(err, ReferenceError::Invalid { line: 3, .. })
+                && err.to_string().contains("does not increase"),
+            "{err}"
+        );
+        let err = SurgeFrontData::parse("T,Y\n0.5,1.2\n", "t.csv").unwrap_err();
+        assert!(err.to_string().contains('Z'), "{err}");
     }
 
     #[test]
