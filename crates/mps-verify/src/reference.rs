@@ -117,7 +117,7 @@ impl RunupData {
     /// # Errors
     /// As [`RunupData::load`].
     pub fn parse(text: &str, origin: &str) -> Result<Self, ReferenceError> {
-        let (source, rows) = parse_points(text, origin, |p: &RunupPoint| {
+        let Parsed { source, rows } = parse_points(text, origin, |p: &RunupPoint| {
             [("H_over_h", p.h_over_h), ("R_over_h", p.r_over_h)]
         })?;
         let points = rows.into_iter().map(|(_, p)| p).collect();
@@ -163,15 +163,22 @@ fn read(path: &Path) -> Result<(String, String), ReferenceError> {
     }
 }
 
-/// The `#` header lines (without the leading `# `) and the rows of a CSV
-/// with their 1-based line numbers; every value of a row, named by
-/// `values`, must be a finite positive number. `origin` names the text in
-/// errors.
+/// A parsed reference CSV.
+struct Parsed<T> {
+    /// The `#` header lines without the leading `# `.
+    source: Vec<String>,
+    /// The rows with their 1-based line numbers.
+    rows: Vec<(u64, T)>,
+}
+
+/// The header lines and the rows of a reference CSV; every value of a row,
+/// named by `values`, must be a finite positive number. `origin` names the
+/// text in errors.
 fn parse_points<T: DeserializeOwned, const N: usize>(
     text: &str,
     origin: &str,
     values: impl Fn(&T) -> [(&'static str, f64); N],
-) -> Result<(Vec<String>, Vec<(u64, T)>), ReferenceError> {
+) -> Result<Parsed<T>, ReferenceError> {
     let source = text
         .lines()
         .filter_map(|l| l.strip_prefix('#'))
@@ -214,7 +221,10 @@ fn parse_points<T: DeserializeOwned, const N: usize>(
             path: origin.to_string(),
         });
     }
-    Ok((source, points))
+    Ok(Parsed {
+        source,
+        rows: points,
+    })
 }
 
 /// One point of a dam-break surge front, in the normalisation of Martin &
@@ -270,7 +280,7 @@ impl SurgeFrontData {
     /// # Errors
     /// As [`SurgeFrontData::load`].
     pub fn parse(text: &str, origin: &str) -> Result<Self, ReferenceError> {
-        let (source, rows) =
+        let Parsed { source, rows } =
             parse_points(text, origin, |p: &SurgeFrontPoint| [("T", p.t), ("Z", p.z)])?;
         // The page interpolates the model at each T: distinct times, in order.
         if let Some(w) = rows.windows(2).find(|w| w[1].1.t <= w[0].1.t) {

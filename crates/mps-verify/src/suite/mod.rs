@@ -6,6 +6,7 @@
 //! results one page needs from another explicitly.
 
 pub mod convergence;
+pub mod dam_break;
 pub mod runup;
 pub mod solitary;
 pub mod stability;
@@ -26,6 +27,8 @@ pub mod scenes {
     pub const RUNUP: &str = include_str!("../../../mps-cases/scenes/runup_wall.toml");
     /// `still_water.toml` (docs/method.md §7.1).
     pub const STILL: &str = include_str!("../../../mps-cases/scenes/still_water.toml");
+    /// `dam_break.toml` (docs/method.md §7.4).
+    pub const DAM_BREAK: &str = include_str!("../../../mps-cases/scenes/dam_break.toml");
 }
 
 /// Resolutions and case lists: the full profile for `reports/`, the quick
@@ -56,6 +59,8 @@ pub struct Profile {
     pub tradeoff_base: f64,
     /// Length of the long still-water run of the stability matrix, s.
     pub long_still_end: f64,
+    /// Spacing of the dam break, m.
+    pub dam_break_spacing: f64,
 }
 
 impl Profile {
@@ -73,6 +78,8 @@ impl Profile {
             tradeoff_spacings: vec![0.05, 0.5 / 15.0, 0.025],
             tradeoff_base: 0.5 / 15.0,
             long_still_end: 20.0,
+            // The scene's own: 20 × 40 particles in the column.
+            dam_break_spacing: 0.0073,
         }
     }
 
@@ -91,6 +98,8 @@ impl Profile {
             tradeoff_spacings: vec![0.05, 0.05 / 2f64.sqrt()],
             tradeoff_base: 0.05,
             long_still_end: 5.0,
+            // 10 × 20 particles in the column.
+            dam_break_spacing: 0.0146,
         }
     }
 }
@@ -337,7 +346,9 @@ pub fn run_all(suite: &mut Suite) -> anyhow::Result<Headlines> {
     // The stability matrix reports the convergence study's finest channel run.
     let sb = stability::compute(suite, &conv.finest_channel)?;
     let sb = stability::render(&sb, suite, &mut h)?;
-    let pages = [sol, ru, st, cv, tr, sb];
+    let db = dam_break::compute(suite)?;
+    let db = dam_break::render(&db, suite, &mut h)?;
+    let pages = [sol, ru, st, cv, tr, sb, db];
     write_index(suite, &h, &pages, t0.elapsed().as_secs_f64())?;
     Ok(h)
 }
@@ -376,8 +387,9 @@ fn write_index(
     }
     s.push_str(
         "## Tuned coefficients, in plain words\n\n\
-         - PPE source: the number-density source of docs/method.md §3.3 everywhere (the solver default). The mixed source of Tanaka & Masunaga (2010) \
-         with γ = 0.2 gives quieter still water but slows the solitary wave and lowers the run-up; both are measured (still-water and speed–accuracy pages). \
+         - PPE source: the number-density source of docs/method.md §3.3 everywhere (the solver default) except the dam break, which uses the mixed source of \
+         Tanaka & Masunaga (2010) with γ = 0.2 (with the default a particle breaks through the bed, docs/method.md §7.4). That source \
+         gives quieter still water but slows the solitary wave and lowers the run-up; both are measured (still-water and speed–accuracy pages). \
          No relaxation factor and no artificial compressibility.\n\
          - Collision: Koshizuka et al. (1998), distance 0.5 l0, restitution 0.2 (literature values, not tuned).\n\
          - Free surface: β = 0.97 (docs/method.md §3.2). Negative pressures are clamped to 0 (§3.3).\n\
