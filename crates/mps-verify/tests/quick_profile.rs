@@ -25,6 +25,7 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
         "convergence.md",
         "speed_accuracy.md",
         "stability.md",
+        "dam_break.md",
     ] {
         let text = std::fs::read_to_string(suite.reports.join(page))
             .unwrap_or_else(|e| panic!("{page}: {e}"));
@@ -39,6 +40,7 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
         "still_water_profile.png",
         "speed_accuracy.png",
         "solitary_profiles_channel_inviscid.png",
+        "dam_break.png",
     ] {
         assert!(
             std::fs::metadata(suite.reports.join(png))
@@ -73,6 +75,11 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
     assert!(h.render().contains("still.default.fluid_kept: 190/190"));
     // No result file of the stability matrix holds a NaN.
     assert_eq!(get("stability.files_with_nan"), 0.0);
+    // The dam break at l0 = L/10 completes, and its surge front is within
+    // 0.3 L of Martin & Moyce's over 13 points [RMSE 0.151 L, bias +0.137 L].
+    assert!(h.render().contains("dam_break.status: completed"));
+    assert!(get("dam_break.front_rmse_z") < 0.3);
+    assert_eq!(get("dam_break.front_points"), 13.0);
 
     insta::assert_snapshot!("quick_headlines", h.render());
     let _ = std::fs::remove_dir_all(&root);

@@ -263,7 +263,8 @@ pub fn render(r: &DamBreakResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
                 sig(e.rmse, 3),
                 e.bias,
                 if e.bias > 0.0 {
-                    "the model front runs ahead of the measured one"
+                    "the model front runs ahead of the measured one; the inviscid model has no bed friction and \
+                     its column is released at once, where the laboratory barrier is lifted"
                 } else {
                     "the model front lags the measured one"
                 }
