@@ -62,8 +62,9 @@ impl Column {
         })
     }
 
-    /// T = t sqrt(2 g / L) of the time `t` (s). The data's n t sqrt(g / L)
-    /// with n² = 2; the column of the scene has n² = height / L = 2.
+    /// T = t sqrt(2 g / L) of the time `t` (s): the data's n t sqrt(g / L)
+    /// with n² = 2 (the scene's column, height / L = 2; [`compute`] compares
+    /// no other).
     pub fn big_t(&self, t: f64) -> f64 {
         t * (2.0 * self.gravity / self.width).sqrt()
     }
@@ -149,7 +150,15 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<DamBreakResult> {
         .collect();
     let arrival = arrival(&front, &column);
     let data = SurgeFrontData::embedded();
-    let comparison = compare_front(&front, arrival, &column, &data).map_err(|e| e.to_string());
+    let n2 = column.height / column.width;
+    let comparison = if (n2 - 2.0).abs() > 1e-9 {
+        Err(format!(
+            "the data are for a column of height 2 L, this one is {} L",
+            sig(n2, 3)
+        ))
+    } else {
+        compare_front(&front, arrival, &column, &data).map_err(|e| e.to_string())
+    };
     Ok(DamBreakResult {
         column,
         front,
