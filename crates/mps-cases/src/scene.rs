@@ -45,7 +45,7 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::probe::{
     CrestSpec, GaugeSpec, PressureEstimator, PressureSpec, ProfileSpec, RunupSpec, SurfaceMethod,
-    SurgeFrontSpec,
+    SurgeFrontSpec, WallForceSpec,
 };
 use crate::solitary::SolitaryWave;
 
@@ -248,6 +248,8 @@ pub enum ProbeSpec {
     SurgeFront(SurgeFrontSpec),
     /// Water-surface elevation η(t) at fixed x: wave gauges.
     Gauge(GaugeSpec),
+    /// Horizontal force of the water on a wall.
+    WallForce(WallForceSpec),
 }
 
 impl ProbeSpec {
@@ -260,16 +262,21 @@ impl ProbeSpec {
             ProbeSpec::Pressure(s) => &s.name,
             ProbeSpec::SurgeFront(s) => &s.name,
             ProbeSpec::Gauge(s) => &s.name,
+            ProbeSpec::WallForce(s) => &s.name,
         }
     }
 
-    /// The listed times of the probe, s (empty for run-up and pressure).
+    /// The listed times of the probe, s (empty for run-up, pressure and
+    /// wall force).
     pub fn times(&self) -> &[f64] {
         match self {
             ProbeSpec::Crest(s) => &s.times,
             ProbeSpec::Profile(s) => &s.times,
             ProbeSpec::SurgeFront(s) => &s.times,
-            ProbeSpec::Runup(_) | ProbeSpec::Pressure(_) | ProbeSpec::Gauge(_) => &[],
+            ProbeSpec::Runup(_)
+            | ProbeSpec::Pressure(_)
+            | ProbeSpec::Gauge(_)
+            | ProbeSpec::WallForce(_) => &[],
         }
     }
 }

@@ -276,6 +276,19 @@ fn print_summary(s: &Summary, dir: &std::path::Path) {
                     );
                 }
             }
+            ProbeSummary::WallForce {
+                name,
+                max_n_per_m,
+                time_of_max,
+                hydrostatic_n_per_m,
+                ..
+            } => {
+                if let (Some(f), Some(t)) = (max_n_per_m, time_of_max) {
+                    println!(
+                        "  {name}: max wall force {f:.1} N/m at t = {t:.4} s (hydrostatic ρ g h²/2 = {hydrostatic_n_per_m:.1} N/m)"
+                    );
+                }
+            }
         }
     }
 }

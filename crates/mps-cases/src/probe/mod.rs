@@ -6,7 +6,7 @@
 //! ([`ProbeSummary`]) and to its typed series in memory ([`ProbeRecord`]).
 //! The observables themselves are pure functions of the particle state
 //! ([`main_body`], [`surface_profile`], [`crest_fit`], [`runup`],
-//! [`pressure_at`], [`surge_front`], [`global`]).
+//! [`pressure_at`], [`surge_front`], [`global`], [`wall_force`]).
 //!
 //! Elevations are measured above a still-water level passed in (the
 //! lattice level of the scene, [`crate::Scene::still_level`]); positions are
@@ -25,6 +25,7 @@ mod runup;
 mod surface;
 mod surge_front;
 mod tracker;
+mod wall_force;
 
 use std::path::Path;
 
@@ -46,6 +47,7 @@ pub use profile::{ProfileAt, ProfileSample, ProfileSpec};
 pub use runup::{runup, RunupSample, RunupSpec};
 pub use surface::{FluidFraction, SurfaceMethod, FRACTION_RADIUS, WET_FRACTION};
 pub use surge_front::{surge_front, FrontAt, SurgeFrontSpec};
+pub use wall_force::{hydrostatic_force, wall_force, WallForceSample, WallForceSpec};
 
 /// One probe of a run (see the [module docs](self)). The runner calls, in
 /// this order: [`sample`](Self::sample) and [`start`](Self::start) at t = 0;
@@ -99,6 +101,7 @@ pub fn build(
         ProbeSpec::Gauge(s) => Box::new(gauge::GaugeProbe::new(s, ctx, out)?),
         ProbeSpec::Pressure(s) => Box::new(pressure::PressureProbe::new(s, ctx, out)?),
         ProbeSpec::SurgeFront(s) => Box::new(surge_front::probe(s, ctx, out)?),
+        ProbeSpec::WallForce(s) => Box::new(wall_force::WallForceProbe::new(s, scene, ctx, out)?),
     })
 }
 
@@ -112,6 +115,7 @@ impl ProbeSpec {
             ProbeSpec::Profile(s) => s.check(at),
             ProbeSpec::Gauge(s) => s.check(at),
             ProbeSpec::Pressure(s) => s.check(at),
+            ProbeSpec::WallForce(_) => Ok(()),
         }
     }
 }
@@ -387,6 +391,23 @@ pub enum ProbeSummary {
         /// The highest water at each gauge, in the order of the spec.
         gauges: Vec<GaugeMax>,
     },
+    /// Force of the water on a wall.
+    WallForce {
+        /// Probe name.
+        name: String,
+        /// Which wall.
+        wall: WallSide,
+        /// Largest force over every step, N/m.
+        max_n_per_m: Option<f64>,
+        /// Time of the maximum, s.
+        time_of_max: Option<f64>,
+        /// ρ g h² / 2 at the still level h of the lattice, N/m.
+        hydrostatic_n_per_m: f64,
+        /// Largest force / the hydrostatic one (absent on a dry bed).
+        max_over_hydrostatic: Option<f64>,
+        /// Force at the end of the run, N/m.
+        last: Option<f64>,
+    },
 }
 
 /// The series a probe recorded, typed: the rows of its CSV file(s).
@@ -438,6 +459,13 @@ pub enum ProbeRecord {
         /// The highest water at each gauge.
         maxima: Vec<GaugeMax>,
     },
+    /// Wall force: the force and its running maximum at every sampled row.
+    WallForce {
+        /// Probe name.
+        name: String,
+        /// The rows of `NAME.csv`.
+        samples: Vec<WallForceSample>,
+    },
 }
 
 impl ProbeRecord {
@@ -450,6 +478,7 @@ impl ProbeRecord {
             | ProbeRecord::Pressure { name, .. }
             | ProbeRecord::SurgeFront { name, .. }
             | ProbeRecord::Gauge { name, .. } => name,
+            ProbeRecord::WallForce { name, .. } => name,
         }
     }
 }
