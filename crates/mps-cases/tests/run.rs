@@ -166,7 +166,7 @@ fn a_run_writes_series_snapshots_and_summary() {
     rows(&out.join("front.csv"), &["time_s", "front_x_m"]);
     rows(
         &out.join("force.csv"),
-        &["time_s", "force_N/m", "max_force_N/m"],
+        &["time_s", "force_N/m", "smoothed_N/m", "max_force_N/m"],
     );
     for t in ["0.0200", "0.0600"] {
         let prof = rows(&out.join(format!("profile_t{t}.csv")), &["x_m", "eta_m"]);
@@ -326,9 +326,14 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
             ProbeRecord::WallForce { samples, .. } => {
                 let typed: Vec<Vec<f64>> = samples
                     .iter()
-                    .map(|f| vec![f.time, f.force, f.max_force])
+                    .map(|f| vec![f.time, f.force, f.smoothed, f.max_force])
                     .collect();
-                assert_eq!(csv(&["time_s", "force_N/m", "max_force_N/m"]), typed);
+                assert_eq!(
+                    csv(&["time_s", "force_N/m", "smoothed_N/m", "max_force_N/m"]),
+                    typed
+                );
+                // Without a smoothing time the smoothed force is the force.
+                assert!(samples.iter().all(|f| f.smoothed == f.force));
                 // The last row is the last step's state, as the observer saw it.
                 assert_eq!(samples.last().map(|f| f.force), force.last().copied());
             }

@@ -400,6 +400,14 @@ fn probe_settings_are_checked() {
         r#"{kind="pressure", name="p", point=[1.0, 0.0], average=[0.4, 0.2]}"#,
     ));
     assert_eq!(key, "probes[0].average");
+    let (key, _) = invalid(&probe(
+        r#"{kind="wall_force", name="w", wall="left", from=0.5}"#,
+    ));
+    assert_eq!(key, "probes[0].from");
+    let (key, _) = invalid(&probe(
+        r#"{kind="wall_force", name="w", wall="left", smoothing=-0.1}"#,
+    ));
+    assert_eq!(key, "probes[0].smoothing");
     let (key, _) = invalid(&probe(r#"{kind="gauge", name="g", x=[]}"#));
     assert_eq!(key, "probes[0].x");
     // A gauge must stand in the water, between the walls' inner faces.
@@ -564,6 +572,8 @@ times = [0.25]
 kind = "wall_force"
 name = "w"
 wall = "left"
+from = 0.1
+smoothing = 0.02
 "#;
 
 #[test]

@@ -76,7 +76,9 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
     // No result file of the stability matrix holds a NaN.
     assert_eq!(get("stability.files_with_nan"), 0.0);
     // The dam break at l0 = L/10 completes, and its surge front is within
-    // 0.3 L of Martin & Moyce's over 13 points [RMSE 0.151 L, bias +0.137 L].
+    // 0.3 L of Martin & Moyce's over 13 points: a coarse sanity bound set
+    // at twice the measured RMSE (0.151 L, bias +0.137 L); the snapshot
+    // below pins the value itself.
     assert!(h.render().contains("dam_break.status: completed"));
     assert!(get("dam_break.front_rmse_z") < 0.3);
     assert_eq!(get("dam_break.front_points"), 13.0);

@@ -111,11 +111,11 @@ impl ProbeSpec {
     pub(crate) fn check(&self, at: &ProbeCheck<'_>) -> Result<(), SceneError> {
         match self {
             ProbeSpec::Crest(_) | ProbeSpec::SurgeFront(_) => Ok(()),
+            ProbeSpec::WallForce(s) => s.check(at),
             ProbeSpec::Runup(s) => s.check(at),
             ProbeSpec::Profile(s) => s.check(at),
             ProbeSpec::Gauge(s) => s.check(at),
             ProbeSpec::Pressure(s) => s.check(at),
-            ProbeSpec::WallForce(_) => Ok(()),
         }
     }
 }

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::{Scene, WallSide};
+use crate::scene::{ProbeCheck, Scene, SceneError, WallSide};
 
 /// Horizontal force of the water on the wall whose column is x = `wall_x`,
 /// N per metre of depth, positive pushing the wall outward:
@@ -43,13 +43,16 @@ pub struct WallForceSample {
     pub time: f64,
     /// Force on the wall, N/m.
     pub force: f64,
-    /// Largest force of every step so far, N/m.
+    /// Its trailing mean over the probe's smoothing time, N/m.
+    pub smoothed: f64,
+    /// Largest smoothed force since the window's start so far, N/m (0
+    /// before it).
     pub max_force: f64,
 }
 
 impl Row for WallForceSample {
     fn values(&self) -> Vec<f64> {
-        vec![self.time, self.force, self.max_force]
+        vec![self.time, self.force, self.smoothed, self.max_force]
     }
 }
 
@@ -62,6 +65,73 @@ pub struct WallForceSpec {
     pub name: String,
     /// Which wall (required): `"left"` or `"right"`.
     pub wall: WallSide,
+    /// Start of the maximum's window, s: the maximum is that of the steps
+    /// ending at or after it. Default 0: the whole run, which includes the
+    /// pressure transient of the first steps of a lattice at rest.
+    #[serde(default)]
+    pub from: f64,
+    /// Length τ (s) of the trailing Δt-weighted mean that the maximum is
+    /// taken of; the CSV also gives it. Default 0: the force of each step.
+    /// The pressure of a particle method varies from step to step far
+    /// faster than the flow; a τ of a few hundredths of a second keeps the
+    /// load of a wave and drops that noise.
+    #[serde(default)]
+    pub smoothing: f64,
+}
+
+impl WallForceSpec {
+    /// Refuses a negative smoothing and a window starting outside the run.
+    pub(crate) fn check(&self, at: &ProbeCheck<'_>) -> Result<(), SceneError> {
+        let end = at.scene.numerics.end_time;
+        if !(self.smoothing.is_finite() && self.smoothing >= 0.0 && self.smoothing < end) {
+            return Err(at.error(
+                "smoothing",
+                format!(
+                    "must be >= 0 s and shorter than the run ({end} s), got {}",
+                    self.smoothing
+                ),
+            ));
+        }
+        let from = self.from;
+        if !(from.is_finite() && 0.0 <= from && from < end) {
+            return Err(at.error(
+                "from",
+                format!("{from} s must satisfy 0 <= from < end_time = {end} s"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The trailing Δt-weighted mean of a series over a time τ.
+#[derive(Debug, Clone, Default)]
+struct TrailingMean {
+    tau: f64,
+    /// (step start, step end, value) of the steps that reach into the last τ.
+    steps: std::collections::VecDeque<(f64, f64, f64)>,
+}
+
+impl TrailingMean {
+    /// Adds the value of the step from `t0` to `t`; returns the mean over
+    /// [t − τ, t] (the value itself when τ = 0 or the step is longer).
+    fn push(&mut self, t0: f64, t: f64, value: f64) -> f64 {
+        self.steps.push_back((t0, t, value));
+        let from = t - self.tau;
+        while self.steps.front().is_some_and(|s| s.1 <= from) {
+            self.steps.pop_front();
+        }
+        let (mut sum, mut covered) = (0.0, 0.0);
+        for &(a, b, v) in &self.steps {
+            let w = b - a.max(from);
+            sum += v * w;
+            covered += w;
+        }
+        if covered > 0.0 {
+            sum / covered
+        } else {
+            value
+        }
+    }
 }
 
 /// The wall-force probe: `NAME.csv` (time, F, max F) and the maximum over
@@ -71,10 +141,15 @@ pub(super) struct WallForceProbe {
     wall: WallSide,
     wall_x: f64,
     l0: f64,
+    /// Start of the maximum's window, s.
+    from: f64,
+    mean: TrailingMean,
     /// ρ g h² / 2 at the still level, N/m.
     hydrostatic: f64,
     series: Recorded<WallForceSample>,
-    /// (time, F) of the largest force so far.
+    /// (time, force, smoothed force) of the last step.
+    current: Option<(f64, f64, f64)>,
+    /// (time, smoothed force) of the largest smoothed force since `from`.
     max: Option<(f64, f64)>,
 }
 
@@ -86,40 +161,48 @@ impl WallForceProbe {
         ctx: &Context,
         out: &mut Outputs<'_>,
     ) -> Result<Self, OutputError> {
-        let WallForceSpec { name, wall } = spec;
+        let WallForceSpec {
+            name,
+            wall,
+            from,
+            smoothing,
+        } = spec;
         let wall_x = scene.wall_x(*wall);
         let side = match wall {
             WallSide::Left => "left",
             WallSide::Right => "right",
         };
+        let within = format!("steps ending at or after {from} s");
         let writer = out.series(
             &format!("{name}.csv"),
             &[
                 &ctx.head,
                 &format!(
-                    "horizontal force of the water on the {side} wall (x = {wall_x} m) per metre of depth, positive outward: sum of p l0 over the wall particles of the column above the bed row (pressures as solved); max_force over every step so far"
+                    "horizontal force of the water on the {side} wall (x = {wall_x} m) per metre of depth, positive outward: sum of p l0 over the wall particles of the column above the bed row (pressures as solved); smoothed: its trailing Δt-weighted mean over {smoothing} s; max_force: the largest smoothed force of the {within}"
                 ),
             ],
-            &[("time", "s"), ("force", "N/m"), ("max_force", "N/m")],
+            &[
+                ("time", "s"),
+                ("force", "N/m"),
+                ("smoothed", "N/m"),
+                ("max_force", "N/m"),
+            ],
         )?;
         Ok(Self {
             name: name.to_owned(),
             wall: *wall,
             wall_x,
             l0: ctx.l0,
+            from: *from,
+            mean: TrailingMean {
+                tau: *smoothing,
+                ..Default::default()
+            },
             hydrostatic: hydrostatic_force(ctx.rho_g, ctx.still_level),
             series: Recorded::new(writer),
+            current: None,
             max: None,
         })
-    }
-
-    /// The force of the frame, folded into the maximum.
-    fn update(&mut self, frame: &Frame<'_>) -> f64 {
-        let f = wall_force(frame.particles(), self.wall_x, self.l0);
-        if self.max.is_none_or(|m| f > m.1) {
-            self.max = Some((frame.time(), f));
-        }
-        f
     }
 }
 
@@ -127,20 +210,34 @@ impl Probe for WallForceProbe {
     fn after_step(
         &mut self,
         frame: &mut Frame<'_>,
-        _t0: f64,
+        t0: f64,
         _out: &mut Outputs<'_>,
     ) -> Result<(), OutputError> {
-        self.update(frame);
+        let t = frame.time();
+        let f = wall_force(frame.particles(), self.wall_x, self.l0);
+        let smoothed = self.mean.push(t0, t, f);
+        self.current = Some((t, f, smoothed));
+        if t >= self.from && self.max.is_none_or(|m| smoothed > m.1) {
+            self.max = Some((t, smoothed));
+        }
         Ok(())
     }
 
     fn sample(&mut self, frame: &mut Frame<'_>) -> Result<(), OutputError> {
-        let force = self.update(frame);
-        let max_force = self.max.map_or(force, |m| m.1);
+        let t = frame.time();
+        let (force, smoothed) = match self.current {
+            Some((at, f, s)) if at == t => (f, s),
+            // Before the first step: nothing to smooth yet.
+            _ => {
+                let f = wall_force(frame.particles(), self.wall_x, self.l0);
+                (f, f)
+            }
+        };
         self.series.push(WallForceSample {
-            time: frame.time(),
+            time: t,
             force,
-            max_force,
+            smoothed,
+            max_force: self.max.map_or(0.0, |m| m.1),
         })
     }
 
@@ -164,5 +261,37 @@ impl Probe for WallForceProbe {
             name: self.name,
             samples: self.series.into_rows(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TrailingMean;
+
+    #[test]
+    fn the_trailing_mean_weights_each_step_by_its_time_in_the_last_tau() {
+        let mut m = TrailingMean {
+            tau: 0.1,
+            ..Default::default()
+        };
+        // A constant stays itself.
+        for k in 0..20 {
+            let t0 = 0.01 * k as f64;
+            assert!((m.push(t0, t0 + 0.01, 3.0) - 3.0).abs() < 1e-12);
+        }
+        // A spike of one step of 0.01 s in a window of 0.1 s adds a tenth
+        // of its height, and is gone once the window has passed it.
+        let spike = m.push(0.20, 0.21, 13.0);
+        assert!((spike - 4.0).abs() < 1e-12, "{spike}");
+        let mut last = spike;
+        for k in 21..40 {
+            let t0 = 0.01 * k as f64;
+            last = m.push(t0, t0 + 0.01, 3.0);
+        }
+        assert!((last - 3.0).abs() < 1e-12, "{last}");
+        // With τ = 0 the value is the step's own.
+        let mut raw = TrailingMean::default();
+        assert_eq!(raw.push(0.0, 0.01, 5.0), 5.0);
+        assert_eq!(raw.push(0.01, 0.02, 7.0), 7.0);
     }
 }

@@ -34,6 +34,8 @@ pub const STUDY_RATIO: f64 = 0.41;
 pub const PROBE: &str = "runup_right";
 /// The former single-particle reading on the same runs.
 pub const PROBE_PARTICLE: &str = "runup_right_particle";
+/// The wall-force probe of both run-up scenes.
+pub const FORCE_PROBE: &str = "wall_force_right";
 /// Time after the crest's nominal arrival at the wall that the long tank
 /// runs on, s (the margin of runup_wall.toml, docs/method.md §7.5).
 pub const END_MARGIN: f64 = 1.0;
@@ -147,6 +149,9 @@ pub struct Sweep {
     pub grid: Vec<(f64, f64)>,
     /// The same runs read by [`PROBE_PARTICLE`].
     pub grid_particle: Vec<(f64, f64)>,
+    /// (H/h, largest smoothed wall force / (ρ g h²/2), its time in s) of
+    /// the same runs ([`FORCE_PROBE`]).
+    pub forces: Vec<(f64, f64, f64)>,
     /// "H/h = …: reason" of every run that gave no run-up.
     pub failures: Vec<String>,
     /// Wall time of the sweep, s.
@@ -241,6 +246,25 @@ pub fn max_runup_of(o: &Outcome, probe: &str) -> anyhow::Result<f64> {
         .with_context(|| format!("no run-up maximum from probe `{probe}`"))
 }
 
+/// (largest wall force / (ρ g h²/2), its time) of a completed run-up run
+/// ([`FORCE_PROBE`]).
+pub fn max_wall_force(o: &Outcome) -> anyhow::Result<(f64, f64)> {
+    o.completed()?
+        .summary
+        .probes
+        .iter()
+        .find_map(|p| match p {
+            ProbeSummary::WallForce {
+                name,
+                max_over_hydrostatic: Some(f),
+                time_of_max: Some(t),
+                ..
+            } if name == FORCE_PROBE => Some((*f, *t)),
+            _ => None,
+        })
+        .with_context(|| format!("no wall-force maximum from probe `{FORCE_PROBE}`"))
+}
+
 /// Maximum run-up R/h of a completed run-up run ([`PROBE`]).
 pub fn max_runup(o: &Outcome) -> anyhow::Result<f64> {
     max_runup_of(o, PROBE)
@@ -323,6 +347,7 @@ fn lab_comparison(
 fn sweep(suite: &mut Suite, tank: Tank, ratios: &[f64], spacing: f64) -> anyhow::Result<Sweep> {
     let data = RunupData::embedded();
     let (mut grid, mut grid_particle, mut failures) = (Vec::new(), Vec::new(), Vec::new());
+    let mut forces = Vec::new();
     let mut wall_s = 0.0;
     for &ratio in ratios {
         let o = suite.run(
@@ -338,6 +363,9 @@ fn sweep(suite: &mut Suite, tank: Tank, ratios: &[f64], spacing: f64) -> anyhow:
             }
             (Err(e), _) | (_, Err(e)) => failures.push(format!("H/h = {ratio}: {e}")),
         }
+        if let Ok((f, t)) = max_wall_force(&o) {
+            forces.push((ratio, f, t));
+        }
     }
     let range = compared_range(ratios);
     Ok(Sweep {
@@ -347,6 +375,7 @@ fn sweep(suite: &mut Suite, tank: Tank, ratios: &[f64], spacing: f64) -> anyhow:
         lab_particle: lab_comparison(&grid_particle, &data, range)?,
         grid,
         grid_particle,
+        forces,
         failures,
         wall_s,
     })
@@ -474,6 +503,9 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
     for (x, rh) in &r.paper.grid {
         h.num(&format!("runup.paper_tank.r_over_h_at_{x:.2}"), *rh, 3);
     }
+    let (section, force_line) = force_section(r, h);
+    page.push_str(&section);
+    lines.extend(force_line);
     let (section, probe_line) = probes_section(&r.paper, h);
     page.push_str(&section);
     lines.extend(probe_line);
@@ -563,6 +595,56 @@ fn runs_table(r: &RunupResult) -> String {
         t.row(&[sig(x, 2), at(&r.long.grid, x), at(&r.paper.grid, x)]);
     }
     t.render()
+}
+
+/// The wave load on the wall: the largest smoothed wall force of each run
+/// in both tanks, beside the quasi-static (1 + R/h)².
+fn force_section(r: &RunupResult, h: &mut Headlines) -> (String, Option<String>) {
+    let mut page = String::from(
+        "## Wave load on the wall
+
+         The horizontal force of the water on the right wall per metre of depth (the `wall_force` probe, docs/method.md §8):          the largest of its 0.02 s trailing mean from t = 0.2 s on, over the hydrostatic ρ g h²/2 of still water.          Beside it, (1 + R/h)², the hydrostatic force of water standing still at the run-up height: a plain reference,          not a theory of the peak. The force of this scheme's pressures is noisy from step to step (about ±10 % of the          load even after the 0.02 s mean), so the largest value is an upper reading of a plateau.\n\n",
+    );
+    let mut t = Table::new(&[
+        "tank",
+        "H/h",
+        "F max / (ρ g h²/2)",
+        "at t (s)",
+        "(1 + R/h)²",
+    ]);
+    for s in [&r.long, &r.paper] {
+        for &(x, f, time) in &s.forces {
+            let quasi = s
+                .grid
+                .iter()
+                .find(|g| (g.0 - x).abs() < 1e-9)
+                .map_or("—".to_string(), |g| sig((1.0 + g.1).powi(2), 3));
+            t.row(&[
+                s.tank.title().to_string(),
+                sig(x, 2),
+                sig(f, 3),
+                sig(time, 3),
+                quasi,
+            ]);
+        }
+    }
+    page.push_str(&t.render());
+    page.push('\n');
+    for &(x, f, _) in &r.long.forces {
+        h.num(&format!("runup.wall_force_at_{x:.2}"), f, 3);
+    }
+    let line = r
+        .long
+        .forces
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|&(x, f, _)| {
+            format!(
+                "Largest wave load on the wall in the long tank: {} ρ g h²/2, at H/h = {x:.2}.",
+                sig(f, 3)
+            )
+        });
+    (page, line)
 }
 
 /// The table against the laboratory points and the RMSE line.
@@ -734,6 +816,7 @@ mod tests {
             spacing: 0.05,
             grid: vec![],
             grid_particle: vec![],
+            forces: vec![],
             failures: vec![],
             wall_s: 0.0,
             lab: Err("none".into()),
