@@ -230,6 +230,16 @@ pub enum WallSide {
     Right,
 }
 
+impl WallSide {
+    /// "left" or "right", as in the scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            WallSide::Left => "left",
+            WallSide::Right => "right",
+        }
+    }
+}
+
 /// One probe. Each writes `NAME.csv` (or, for profiles, one CSV per time)
 /// and reduces to figures in `summary.json`. Each kind's fields, defaults
 /// and checks live with the probe, in [`crate::probe`].

@@ -112,10 +112,7 @@ impl RunupProbe {
         } = spec;
         let (wall, band, surface) = (*wall, *band, *surface);
         let wall_x = scene.wall_x(wall);
-        let side = match wall {
-            WallSide::Left => "left",
-            WallSide::Right => "right",
-        };
+        let side = wall.name();
         let how = match surface {
             SurfaceMethod::FluidFraction => format!(
                 "highest wet point of the main body on the wall's inner face, x = {} m",

@@ -168,10 +168,7 @@ impl WallForceProbe {
             smoothing,
         } = spec;
         let wall_x = scene.wall_x(*wall);
-        let side = match wall {
-            WallSide::Left => "left",
-            WallSide::Right => "right",
-        };
+        let side = wall.name();
         let within = format!("steps ending at or after {from} s");
         let writer = out.series(
             &format!("{name}.csv"),

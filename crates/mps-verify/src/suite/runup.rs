@@ -601,9 +601,13 @@ fn runs_table(r: &RunupResult) -> String {
 /// in both tanks, beside the quasi-static (1 + R/h)².
 fn force_section(r: &RunupResult, h: &mut Headlines) -> (String, Option<String>) {
     let mut page = String::from(
-        "## Wave load on the wall
-
-         The horizontal force of the water on the right wall per metre of depth (the `wall_force` probe, docs/method.md §8):          the largest of its 0.02 s trailing mean from t = 0.2 s on, over the hydrostatic ρ g h²/2 of still water.          Beside it, (1 + R/h)², the hydrostatic force of water standing still at the run-up height: a plain reference,          not a theory of the peak. The force of this scheme's pressures is noisy from step to step (about ±10 % of the          load even after the 0.02 s mean), so the largest value is an upper reading of a plateau.\n\n",
+        "## Wave load on the wall\n\n\
+         The horizontal force of the water on the right wall per metre of depth (the `wall_force` \
+         probe, docs/method.md §8.3): the largest of its 0.02 s trailing mean from t = 0.2 s on, over \
+         the hydrostatic ρ g h²/2 of still water. Beside it, (1 + R/h)², the hydrostatic force of \
+         water standing still at the run-up height: a plain reference, not a theory of the peak. \
+         The force of this scheme's pressures is noisy from step to step (about ±10 % of the load \
+         even after the 0.02 s mean), so the largest value is an upper reading of a plateau.\n\n",
     );
     let mut t = Table::new(&[
         "tank",
