@@ -352,7 +352,8 @@ fn front_table(cmp: &FrontComparison) -> String {
 /// The column-height table at [`COLUMN_TIMES`] (Markdown).
 fn column_section(r: &DamBreakResult) -> String {
     let mut s = format!(
-        "The `column_left` run-up probe: the highest main-body particle within 1.5 l0 of the left wall, as a \
+        "The `column_left` run-up probe: the highest wet point of the interpolated free surface on the left \
+         wall's inner face (docs/method.md §8.1), its height above the bed's face as a \
          fraction of the initial column height {} m (2 L), interpolated in time to each T. No reference data: \
          Martin & Moyce's residual heights are not in the data file, so this is the model's figure alone.\n\n",
         r.column.height
