@@ -51,6 +51,9 @@ use crate::solitary::SolitaryWave;
 
 mod checks;
 mod overrides;
+mod size;
+
+pub use size::{available_memory, gib, SizeEstimate};
 
 pub(crate) use checks::ProbeCheck;
 
@@ -541,6 +544,11 @@ impl Scene {
     /// validated solver options: what a run starts from.
     pub fn prepare(&self) -> Result<Prepared<'_>, SceneError> {
         let (config, warnings) = self.checked()?;
+        // Before any particle is built: a slip of the spacing must not
+        // exhaust the machine.
+        if let Some(available) = available_memory() {
+            self.size_estimate().fits(available, &self.file_label())?;
+        }
         Ok(Prepared {
             scene: self,
             particles: self.particles(),

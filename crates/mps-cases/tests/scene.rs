@@ -643,3 +643,38 @@ fn unknown_probe_kinds_keys_and_walls_are_errors_naming_them() {
         .to_string();
     assert!(err.contains("windoww"), "{err}");
 }
+
+#[test]
+fn a_spacing_too_fine_for_the_machine_is_refused_before_any_particle_is_built() {
+    let s = with(&["numerics.particle_spacing=1e-6"]);
+    let est = s.size_estimate();
+    // 6 m × 0.4 m of still water and the wave's volume inside the tank,
+    // H k (tanh(3 m / k) + tanh(3 m / k)), k = sqrt(4 h³ / (3 H)), at 1e-6 m.
+    let k = (4.0 * 0.4f64.powi(3) / (3.0 * 0.12)).sqrt();
+    let want = (6.0 * 0.4 + 2.0 * 0.12 * k * (3.0 / k).tanh()) / 1e-12;
+    assert!((est.fluid - want).abs() < 1e-9 * want, "{est:?}");
+    match est.fits(1024.0_f64.powi(3), "test") {
+        Err(SceneError::Invalid { key, message, .. }) => {
+            assert_eq!(key, "numerics.particle_spacing");
+            assert!(
+                message.contains("particles") && message.contains("1.00 GiB is available"),
+                "{message}"
+            );
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    // The shipped spacing fits in a gigabyte.
+    assert!(base()
+        .size_estimate()
+        .fits(1024.0_f64.powi(3), "test")
+        .is_ok());
+    // prepare() refuses it on this machine without building the lattice
+    // (which would take terabytes).
+    if mps_cases::scene::available_memory().is_some() {
+        let err = s.prepare().expect_err("refused");
+        assert!(
+            err.to_string().contains("numerics.particle_spacing"),
+            "{err}"
+        );
+    }
+}

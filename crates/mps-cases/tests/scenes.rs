@@ -112,3 +112,19 @@ fn the_long_scenes_hold_the_whole_wave() {
         }
     }
 }
+
+#[test]
+fn the_size_estimate_counts_the_boundary_exactly_and_the_fluid_to_a_few_percent() {
+    for path in scene_files() {
+        let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let est = scene.size_estimate();
+        let (p, _) = scene.build().unwrap();
+        let fluid = p.fluid_indices().count() as f64;
+        let boundary = (p.len() - p.fluid_indices().count()) as f64;
+        assert_eq!(est.boundary, boundary, "{}", path.display());
+        // The area over l0² counts a column more than the lattice's and
+        // the wave's rows to a fraction of a row each.
+        let rel = (est.fluid - fluid).abs() / fluid;
+        assert!(rel < 0.05, "{}: {} vs {fluid}", path.display(), est.fluid);
+    }
+}

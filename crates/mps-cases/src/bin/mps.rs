@@ -7,6 +7,7 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -54,8 +55,8 @@ enum Command {
     },
 }
 
-fn main() -> Result<()> {
-    match Cli::parse().command {
+fn main() -> ExitCode {
+    let result = match Cli::parse().command {
         Command::Run {
             scene,
             set,
@@ -63,7 +64,29 @@ fn main() -> Result<()> {
             quiet,
         } => run_scene(scene, set, out, quiet),
         Command::Check { scene, set } => check(scene, set),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // A wrong key or a missing file is the user's to fix, not a
+            // program bug: the message alone, whatever RUST_BACKTRACE says.
+            eprintln!("error: {}", error_message(&e));
+            ExitCode::FAILURE
+        }
     }
+}
+
+/// The error and its causes, each said once: a cause whose text the
+/// message already holds is left out.
+fn error_message(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(&format!("\n  caused by: {c}"));
+        }
+    }
+    text
 }
 
 fn load(path: &PathBuf, set: &[String]) -> Result<Scene> {
@@ -103,6 +126,12 @@ fn check(path: PathBuf, set: Vec<String>) -> Result<()> {
             b.min[0], b.max[0], b.min[1], b.max[1]
         );
     }
+    let size = scene.size_estimate();
+    println!(
+        "# estimated memory of a run: {} ({} available)",
+        mps_cases::scene::gib(size.bytes),
+        mps_cases::scene::available_memory().map_or("unknown".into(), mps_cases::scene::gib)
+    );
     println!("# scene hash: {}", run::scene_hash(&scene));
     if warnings.is_empty() {
         println!("# no warnings");
