@@ -13,5 +13,6 @@ pub mod probe;
 pub mod run;
 pub mod scene;
 pub mod solitary;
+pub mod study;
 
 pub use scene::{Scene, SceneError, Warning};

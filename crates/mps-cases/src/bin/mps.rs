@@ -3,6 +3,7 @@
 //! ```text
 //! mps run SCENE.toml [--set KEY=VALUE]... [--out DIR] [--quiet]
 //! mps check SCENE.toml [--set KEY=VALUE]...
+//! mps sweep STUDY.toml [--jobs N] [--out DIR]
 //! ```
 
 use std::io::IsTerminal;
@@ -16,6 +17,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use mps_cases::probe;
 use mps_cases::run::{self, ProbeSummary, Progress, RunOptions, Status, Summary};
 use mps_cases::scene::Prepared;
+use mps_cases::study::{self, Study, StudyRun};
 use mps_cases::Scene;
 
 /// 2D MPS solver for water waves: runs the scenes described by TOML files.
@@ -53,6 +55,19 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Run a study: a base scene over a table of overrides, as parallel
+    /// processes; completed runs are skipped, so re-running continues a
+    /// stopped study. Writes `study.csv` (one row per run).
+    Sweep {
+        /// The study file (see `mps_cases::study`).
+        study: PathBuf,
+        /// Runs at once (default: the cores available).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output directory (default `out/<study file name>`).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -64,6 +79,7 @@ fn main() -> ExitCode {
             quiet,
         } => run_scene(scene, set, out, quiet),
         Command::Check { scene, set } => check(scene, set),
+        Command::Sweep { study, jobs, out } => sweep(study, jobs, out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -320,4 +336,104 @@ fn print_summary(s: &Summary, dir: &std::path::Path) {
             }
         }
     }
+}
+
+fn sweep(path: PathBuf, jobs: Option<usize>, out: Option<PathBuf>) -> Result<()> {
+    let study = Study::load(&path)?;
+    let stem = path
+        .file_stem()
+        .map_or("study".into(), |s| s.to_string_lossy());
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(stem.as_ref()));
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    eprintln!("sweep: {} → {}", study.describe(), dir.display());
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let exe = std::env::current_exe().context("locating the mps executable")?;
+    let (todo, done): (Vec<&StudyRun>, Vec<&StudyRun>) = study
+        .runs
+        .iter()
+        .partition(|r| !study::completed(&study::run_dir(&dir, r.index), &r.hash));
+    let total = study.runs.len();
+    let mut finished = done.len();
+    let mut failed = Vec::new();
+    let mut queue = todo.into_iter();
+    let mut running: Vec<(usize, std::process::Child)> = Vec::new();
+    // One line for the whole study: rewritten in place on a terminal, a
+    // new line per change in a log.
+    let tty = std::io::stderr().is_terminal();
+    let mut last = None;
+    let mut progress = |finished: usize, running: usize, failed: usize| {
+        if last == Some((finished, running, failed)) {
+            return;
+        }
+        last = Some((finished, running, failed));
+        let line = format!(
+            "sweep: {finished}/{total} done ({} skipped), {running} running, {failed} failed",
+            done.len()
+        );
+        if tty {
+            eprint!("\r{line}   ");
+        } else {
+            eprintln!("{line}");
+        }
+    };
+    loop {
+        while running.len() < jobs {
+            let Some(r) = queue.next() else { break };
+            let mut cmd = std::process::Command::new(&exe);
+            cmd.arg("run").arg(&study.scene_path);
+            for (k, v) in &r.sets {
+                cmd.arg("--set").arg(format!("{k}={v}"));
+            }
+            cmd.arg("--out")
+                .arg(study::run_dir(&dir, r.index))
+                .arg("--quiet");
+            cmd.stdout(std::process::Stdio::null());
+            let child = cmd
+                .spawn()
+                .with_context(|| format!("starting run {}", r.index))?;
+            running.push((r.index, child));
+        }
+        if running.is_empty() {
+            break;
+        }
+        progress(finished, running.len(), failed.len());
+        std::thread::sleep(Duration::from_millis(100));
+        let mut k = 0;
+        while k < running.len() {
+            if let Some(status) = running[k].1.try_wait()? {
+                let (index, _) = running.swap_remove(k);
+                finished += 1;
+                if !status.success() {
+                    failed.push(index);
+                }
+            } else {
+                k += 1;
+            }
+        }
+    }
+    progress(finished, 0, failed.len());
+    if tty {
+        eprintln!();
+    }
+    // Written whole and then renamed: a kill never leaves half a table.
+    let table = dir.join("study.csv");
+    let tmp = dir.join("study.csv.tmp");
+    std::fs::write(&tmp, study::table(&study, &dir))
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, &table).with_context(|| format!("writing {}", table.display()))?;
+    println!("{}", table.display());
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "{} of {total} runs stopped ({}); their summary.json says why",
+            failed.len(),
+            failed
+                .iter()
+                .map(|i| study::run_dir(&dir, *i).display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(())
 }

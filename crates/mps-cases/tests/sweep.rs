@@ -1,0 +1,155 @@
+//! `mps sweep`: a study's runs, its table, continuing it, and bad studies.
+
+use std::path::Path;
+use std::process::Command;
+
+const SCENE: &str = r#"
+name = "tiny_still"
+
+[domain]
+width = 0.5
+wall_height = 0.4
+
+[fluid]
+depth = 0.2
+initial = { kind = "still_water" }
+
+[numerics]
+particle_spacing = 0.05
+end_time = 0.02
+
+[[probes]]
+kind = "runup"
+name = "level"
+wall = "right"
+"#;
+
+fn sweep(study: &Path, out: &Path) -> (bool, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_mps"))
+        .args(["sweep", study.to_str().unwrap(), "--jobs", "2", "--out"])
+        .arg(out)
+        .output()
+        .expect("mps runs");
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+fn study(dir: &Path, text: &str) -> std::path::PathBuf {
+    std::fs::write(dir.join("tiny.toml"), SCENE).unwrap();
+    let p = dir.join("study.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_two_by_two_study_runs_four_scenes_and_a_second_call_skips_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = study(
+        dir.path(),
+        "scene = \"tiny.toml\"\n[vary]\n\"numerics.end_time\" = [0.02, 0.03]\n\"fluid.depth\" = [0.2, 0.25]\n",
+    );
+    let out = dir.path().join("out");
+    let (ok, err) = sweep(&s, &out);
+    assert!(ok, "{err}");
+    let table = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 5, "{table}");
+    assert!(
+        lines[0]
+            .starts_with("run,fluid.depth,numerics.end_time,status,wall_time_s,particle_steps,"),
+        "{}",
+        lines[0]
+    );
+    assert!(lines[0].contains("level.max_m"), "{}", lines[0]);
+    // The Cartesian product, first key slowest, every run completed.
+    for (line, (depth, end)) in
+        lines[1..]
+            .iter()
+            .zip([(0.2, 0.02), (0.2, 0.03), (0.25, 0.02), (0.25, 0.03)])
+    {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(
+            (f[1].parse::<f64>().unwrap(), f[2].parse::<f64>().unwrap()),
+            (depth, end)
+        );
+        assert_eq!(f[3], "completed", "{line}");
+        assert!(f[5].parse::<u64>().unwrap() > 0, "{line}");
+    }
+    // Each run is the scene with its overrides: its summary holds them.
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run_0003/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["scene"]["fluid"]["depth"], 0.25);
+    assert_eq!(j["scene"]["numerics"]["end_time"], 0.03);
+    // Again: nothing runs, and the table is the same but for nothing.
+    let before = std::fs::metadata(out.join("run_0000/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let (ok, err) = sweep(&s, &out);
+    assert!(ok, "{err}");
+    assert!(err.contains("(4 skipped)"), "{err}");
+    let after = std::fs::metadata(out.join("run_0000/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(before, after);
+    assert_eq!(
+        std::fs::read_to_string(out.join("study.csv")).unwrap(),
+        table
+    );
+    // A run lost (as after a kill) is run again, alone.
+    std::fs::remove_dir_all(out.join("run_0002")).unwrap();
+    let (ok, err) = sweep(&s, &out);
+    assert!(ok, "{err}");
+    assert!(err.contains("(3 skipped)"), "{err}");
+    let again = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    let strip = |t: &str| -> Vec<String> {
+        // Wall time differs from run to run: compare the rest.
+        t.lines()
+            .map(|l| {
+                let mut f: Vec<&str> = l.split(',').collect();
+                f.remove(4);
+                f.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(strip(&again), strip(&table));
+}
+
+#[test]
+fn bad_studies_are_refused_by_name_and_write_nothing() {
+    for (text, named) in [
+        (
+            "scene = \"tiny.toml\"\n[vray]\n\"fluid.depth\" = [0.2]\n",
+            "vray",
+        ),
+        (
+            "scene = \"tiny.toml\"\n[vary]\n\"fluid.depth\" = []\n",
+            "empty list",
+        ),
+        ("scene = \"tiny.toml\"\n", "nothing to run"),
+        (
+            "scene = \"tiny.toml\"\n[vary]\n\"numerics.particle_spacing\" = [0.05, -1.0]\n",
+            "run 1 (numerics.particle_spacing=-1.0)",
+        ),
+        (
+            "scene = \"tiny.toml\"\n[[rows]]\n\"fluid.dpeth\" = 0.2\n",
+            "dpeth",
+        ),
+        (
+            "scene = \"missing.toml\"\n[[rows]]\n\"fluid.depth\" = 0.2\n",
+            "missing.toml",
+        ),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let s = study(dir.path(), text);
+        let out = dir.path().join("out");
+        let (ok, err) = sweep(&s, &out);
+        assert!(!ok, "{text}");
+        assert!(err.contains(named), "{text}: {err}");
+        assert!(!out.exists(), "{text}: wrote {}", out.display());
+    }
+}
