@@ -155,23 +155,20 @@ impl Study {
         })
     }
 
-    /// (particles of all runs, memory of the largest run in bytes), from
-    /// [`Scene::size_estimate`].
-    pub fn size(&self) -> (f64, f64) {
-        self.runs.iter().fold((0.0, 0.0), |(n, m), r| {
-            let e = r.scene.size_estimate();
-            (n + e.particles(), f64::max(m, e.bytes))
-        })
-    }
-
-    /// One line on the study's size, for the progress output.
+    /// One line on the study's size, for the progress output: from
+    /// [`Scene::size_estimate`] of every run.
     pub fn describe(&self) -> String {
-        let (particles, bytes) = self.size();
+        let (mut particle_steps, mut bytes) = (0.0, 0.0f64);
+        for r in &self.runs {
+            let e = r.scene.size_estimate();
+            particle_steps += e.particle_steps();
+            bytes = bytes.max(e.bytes);
+        }
         format!(
-            "{} runs of {}: {:.3e} particles in all, at most {} per run",
+            "{} runs of {}: about {:.2e} particle-steps in all, at most {} of memory per run",
             self.runs.len(),
             self.scene_path.display(),
-            particles,
+            particle_steps,
             gib(bytes)
         )
     }

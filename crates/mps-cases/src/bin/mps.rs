@@ -144,7 +144,9 @@ fn check(path: PathBuf, set: Vec<String>) -> Result<()> {
     }
     let size = scene.size_estimate();
     println!(
-        "# estimated memory of a run: {} ({} available)",
+        "# estimated: {:.3e} particles, about {:.2e} particle-steps, {} of memory ({} available)",
+        size.particles(),
+        size.particle_steps(),
         mps_cases::scene::gib(size.bytes),
         mps_cases::scene::available_memory().map_or("unknown".into(), mps_cases::scene::gib)
     );

@@ -3,7 +3,7 @@
 //! hold (`docs/method.md` §7).
 
 use super::{InitialCondition, Scene, SceneError};
-use mps_core::Projection;
+use mps_core::{Projection, TimeStep};
 
 /// Memory of a run per particle, bytes, by projection: measured on
 /// `runup_wall` at 48.7 k particles (peak resident set 1.6 KB per particle
@@ -23,12 +23,20 @@ pub struct SizeEstimate {
     pub boundary: f64,
     /// Peak memory of the run, bytes.
     pub bytes: f64,
+    /// Time steps: end time over the largest Δt, a lower bound for an
+    /// adaptive step (whose steps are at most that long).
+    pub steps: f64,
 }
 
 impl SizeEstimate {
     /// All particles.
     pub fn particles(&self) -> f64 {
         self.fluid + self.boundary
+    }
+
+    /// Particles × steps: the cost of the run.
+    pub fn particle_steps(&self) -> f64 {
+        self.particles() * self.steps
     }
 
     /// Refuses a run whose estimated memory exceeds `available` bytes.
@@ -88,10 +96,15 @@ impl Scene {
             Projection::Approximate => BYTES_PER_PARTICLE_APPROXIMATE,
             Projection::Exact { .. } => BYTES_PER_PARTICLE_EXACT,
         };
+        let dt = match self.numerics.method.time_step {
+            TimeStep::Fixed { dt, .. } => Some(dt),
+            TimeStep::Adaptive { .. } => self.max_dt(),
+        };
         SizeEstimate {
             fluid,
             boundary,
             bytes: BASE_BYTES + per * (fluid + boundary),
+            steps: dt.map_or(0.0, |dt| (self.numerics.end_time / dt).ceil()),
         }
     }
 }
