@@ -37,6 +37,31 @@ pub struct StudyFile {
     /// Explicit rows: key = value tables.
     #[serde(default)]
     pub rows: Vec<BTreeMap<String, toml::Value>>,
+    /// How the study runs on a Slurm cluster (`mps sweep --emit slurm`).
+    #[serde(default)]
+    pub slurm: SlurmOptions,
+}
+
+/// The job-array settings of a study.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlurmOptions {
+    /// Time limit of one array task (one run), Slurm's `--time` format.
+    /// Default `"01:00:00"`.
+    #[serde(default = "default_task_time")]
+    pub time: String,
+}
+
+impl Default for SlurmOptions {
+    fn default() -> Self {
+        Self {
+            time: default_task_time(),
+        }
+    }
+}
+
+fn default_task_time() -> String {
+    "01:00:00".into()
 }
 
 /// One run of a study: its overrides and its resolved scene.
@@ -61,6 +86,8 @@ pub struct Study {
     pub keys: Vec<String>,
     /// The runs.
     pub runs: Vec<StudyRun>,
+    /// The job-array settings.
+    pub slurm: SlurmOptions,
 }
 
 /// What is wrong with a study.
@@ -152,6 +179,7 @@ impl Study {
             scene_path,
             keys,
             runs,
+            slurm: spec.slurm,
         })
     }
 
@@ -172,6 +200,34 @@ impl Study {
             gib(bytes)
         )
     }
+}
+
+/// The Slurm job-array script of a study: task i runs
+/// `EXE sweep STUDY --out DIR --task i`, one row of the study.
+pub fn slurm_script(
+    study: &Study,
+    exe: &Path,
+    study_file: &Path,
+    dir: &Path,
+    name: &str,
+) -> String {
+    let n = study.runs.len();
+    format!(
+        "#!/bin/bash\n\
+         # The study {study} as a Slurm job array, one run per task; written by `mps sweep --emit slurm`.\n\
+         # Submit: sbatch --wait THIS_FILE; then: {exe} sweep {study} --out {dir} --collect\n\
+         #SBATCH --job-name={name}\n\
+         #SBATCH --array=0-{last}\n\
+         #SBATCH --ntasks=1\n\
+         #SBATCH --time={time}\n\
+         #SBATCH --output={dir}/slurm_%A_%a.log\n\
+         exec {exe} sweep {study} --out {dir} --task \"$SLURM_ARRAY_TASK_ID\"\n",
+        study = study_file.display(),
+        exe = exe.display(),
+        dir = dir.display(),
+        last = n.saturating_sub(1),
+        time = study.slurm.time,
+    )
 }
 
 /// The Cartesian product of the lists of `vary`, first key slowest.

@@ -153,3 +153,88 @@ fn bad_studies_are_refused_by_name_and_write_nothing() {
         assert!(!out.exists(), "{text}: wrote {}", out.display());
     }
 }
+
+fn mps(args: &[&str]) -> (bool, String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_mps"))
+        .args(args)
+        .output()
+        .expect("mps runs");
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_job_array_runs_one_row_per_task_and_collect_gives_the_local_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = study(
+        dir.path(),
+        "scene = \"tiny.toml\"\nslurm = { time = \"00:10:00\" }\n[vary]\n\"fluid.depth\" = [0.2, 0.25]\n\"numerics.end_time\" = [0.02, 0.03]\n",
+    );
+    let (s, array, local) = (
+        s.to_str().unwrap().to_owned(),
+        dir.path().join("array"),
+        dir.path().join("local"),
+    );
+    // The script: one task per row, each running that row.
+    let scripts = dir.path().join("slurm");
+    let (ok, _, err) = mps(&[
+        "sweep",
+        &s,
+        "--out",
+        array.to_str().unwrap(),
+        "--emit",
+        "slurm",
+        scripts.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let script = std::fs::read_to_string(scripts.join("sweep.sbatch")).unwrap();
+    assert!(script.starts_with("#!/bin/bash\n"), "{script}");
+    assert!(script.contains("#SBATCH --array=0-3\n"), "{script}");
+    assert!(script.contains("#SBATCH --time=00:10:00\n"), "{script}");
+    assert!(
+        script.contains("--task \"$SLURM_ARRAY_TASK_ID\""),
+        "{script}"
+    );
+    assert!(!array.exists(), "emitting runs nothing");
+    // What each task does, one after another here.
+    for k in ["3", "0", "2", "1"] {
+        let (ok, _, err) = mps(&["sweep", &s, "--out", array.to_str().unwrap(), "--task", k]);
+        assert!(ok, "{err}");
+        assert!(!array.join("study.csv").exists(), "a task writes no table");
+    }
+    let (ok, _, err) = mps(&["sweep", &s, "--out", array.to_str().unwrap(), "--collect"]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = mps(&["sweep", &s, "--out", local.to_str().unwrap(), "--jobs", "2"]);
+    assert!(ok, "{err}");
+    let strip = |t: String| -> Vec<String> {
+        t.lines()
+            .map(|l| {
+                let mut f: Vec<&str> = l.split(',').collect();
+                f.remove(4); // wall time
+                f.join(",")
+            })
+            .collect()
+    };
+    let read = |d: &Path| std::fs::read_to_string(d.join("study.csv")).unwrap();
+    assert_eq!(strip(read(&array)), strip(read(&local)));
+    // A task out of range is refused and runs nothing.
+    let (ok, _, err) = mps(&[
+        "sweep",
+        &s,
+        "--out",
+        dir.path().join("x").to_str().unwrap(),
+        "--task",
+        "4",
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("--task 4 is out of range: the study has 4 runs"),
+        "{err}"
+    );
+    assert!(!dir.path().join("x").exists());
+    let (ok, _, err) = mps(&["sweep", &s, "--emit", "pbs", "d"]);
+    assert!(!ok && err.contains("slurm"), "{err}");
+}

@@ -67,6 +67,18 @@ enum Command {
         /// Output directory (default `out/<study file name>`).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Run only row K of the study (a task of a job array); writes no
+        /// study.csv.
+        #[arg(long, value_name = "K", conflicts_with_all = ["collect", "emit"])]
+        task: Option<usize>,
+        /// Run nothing: assemble study.csv from the runs already in the
+        /// output directory (after a job array).
+        #[arg(long, conflicts_with = "emit")]
+        collect: bool,
+        /// Run nothing: write the study as a job array for a scheduler
+        /// (`slurm`) into DIR, as `DIR/sweep.sbatch`.
+        #[arg(long, num_args = 2, value_names = ["KIND", "DIR"])]
+        emit: Option<Vec<String>>,
     },
 }
 
@@ -79,7 +91,14 @@ fn main() -> ExitCode {
             quiet,
         } => run_scene(scene, set, out, quiet),
         Command::Check { scene, set } => check(scene, set),
-        Command::Sweep { study, jobs, out } => sweep(study, jobs, out),
+        Command::Sweep {
+            study,
+            jobs,
+            out,
+            task,
+            collect,
+            emit,
+        } => sweep(study, jobs, out, Mode::of(task, collect, emit)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -340,7 +359,40 @@ fn print_summary(s: &Summary, dir: &std::path::Path) {
     }
 }
 
-fn sweep(path: PathBuf, jobs: Option<usize>, out: Option<PathBuf>) -> Result<()> {
+/// What `mps sweep` does.
+enum Mode {
+    /// Run every row not yet completed, then write study.csv.
+    All,
+    /// Run one row.
+    Task(usize),
+    /// Write study.csv from the runs on disk.
+    Collect,
+    /// Write a job-array script into the directory.
+    EmitSlurm(PathBuf),
+}
+
+impl Mode {
+    fn of(task: Option<usize>, collect: bool, emit: Option<Vec<String>>) -> Result<Mode> {
+        Ok(match (task, collect, emit) {
+            (Some(k), _, _) => Mode::Task(k),
+            (_, true, _) => Mode::Collect,
+            (_, _, Some(e)) => match e.as_slice() {
+                [kind, dir] if kind == "slurm" => Mode::EmitSlurm(PathBuf::from(dir)),
+                [kind, _] => anyhow::bail!("--emit {kind}: the scheduler must be `slurm`"),
+                _ => anyhow::bail!("--emit takes a scheduler and a directory: --emit slurm DIR"),
+            },
+            _ => Mode::All,
+        })
+    }
+}
+
+fn sweep(
+    path: PathBuf,
+    jobs: Option<usize>,
+    out: Option<PathBuf>,
+    mode: Result<Mode>,
+) -> Result<()> {
+    let mode = mode?;
     let study = Study::load(&path)?;
     let stem = path
         .file_stem()
@@ -349,14 +401,38 @@ fn sweep(path: PathBuf, jobs: Option<usize>, out: Option<PathBuf>) -> Result<()>
     let jobs = jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);
+    let exe = std::env::current_exe().context("locating the mps executable")?;
+    let selected: Vec<&StudyRun> = match mode {
+        Mode::EmitSlurm(to) => {
+            // Absolute paths: the tasks start in the scheduler's directory.
+            let abs = |p: &std::path::Path| std::path::absolute(p).unwrap_or(p.to_path_buf());
+            let script = study::slurm_script(&study, &exe, &abs(&path), &abs(&dir), &stem);
+            std::fs::create_dir_all(&to).with_context(|| format!("creating {}", to.display()))?;
+            let file = to.join("sweep.sbatch");
+            std::fs::write(&file, script).with_context(|| format!("writing {}", file.display()))?;
+            println!("{}", file.display());
+            return Ok(());
+        }
+        Mode::Collect => return write_table(&study, &dir),
+        Mode::Task(k) => {
+            let n = study.runs.len();
+            let run = study.runs.get(k).with_context(|| {
+                format!(
+                    "--task {k} is out of range: the study has {n} runs (0..={})",
+                    n.saturating_sub(1)
+                )
+            })?;
+            vec![run]
+        }
+        Mode::All => study.runs.iter().collect(),
+    };
+    let one_task = selected.len() == 1 && study.runs.len() > 1;
     eprintln!("sweep: {} → {}", study.describe(), dir.display());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let exe = std::env::current_exe().context("locating the mps executable")?;
-    let (todo, done): (Vec<&StudyRun>, Vec<&StudyRun>) = study
-        .runs
-        .iter()
+    let (todo, done): (Vec<&StudyRun>, Vec<&StudyRun>) = selected
+        .into_iter()
         .partition(|r| !study::completed(&study::run_dir(&dir, r.index), &r.hash));
-    let total = study.runs.len();
+    let total = todo.len() + done.len();
     let mut finished = done.len();
     let mut failed = Vec::new();
     let mut queue = todo.into_iter();
@@ -419,13 +495,9 @@ fn sweep(path: PathBuf, jobs: Option<usize>, out: Option<PathBuf>) -> Result<()>
     if tty {
         eprintln!();
     }
-    // Written whole and then renamed: a kill never leaves half a table.
-    let table = dir.join("study.csv");
-    let tmp = dir.join("study.csv.tmp");
-    std::fs::write(&tmp, study::table(&study, &dir))
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, &table).with_context(|| format!("writing {}", table.display()))?;
-    println!("{}", table.display());
+    if !one_task {
+        write_table(&study, &dir)?;
+    }
     if !failed.is_empty() {
         anyhow::bail!(
             "{} of {total} runs stopped ({}); their summary.json says why",
@@ -437,5 +509,17 @@ fn sweep(path: PathBuf, jobs: Option<usize>, out: Option<PathBuf>) -> Result<()>
                 .join(", ")
         );
     }
+    Ok(())
+}
+
+/// Writes `study.csv` of the runs in `dir`, whole and then renamed: a kill
+/// never leaves half a table.
+fn write_table(study: &Study, dir: &std::path::Path) -> Result<()> {
+    let table = dir.join("study.csv");
+    let tmp = dir.join("study.csv.tmp");
+    std::fs::write(&tmp, study::table(study, dir))
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, &table).with_context(|| format!("writing {}", table.display()))?;
+    println!("{}", table.display());
     Ok(())
 }
