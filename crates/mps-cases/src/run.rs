@@ -393,7 +393,7 @@ impl<'s> Runner<'s> {
         let probes = scene
             .probes
             .iter()
-            .map(|spec| probe::build(spec, scene, &ctx, &mut out))
+            .map(|spec| probe::build(spec, &ctx, &mut out))
             .collect::<Result<Vec<_>, _>>()?;
         let snapshots = if scene.output.snapshot_interval > 0.0 {
             Some(SnapshotWriter::new(dir, "particles")?)

@@ -98,7 +98,7 @@ fn main() -> ExitCode {
             task,
             collect,
             emit,
-        } => sweep(study, jobs, out, Mode::of(task, collect, emit)),
+        } => Mode::of(task, collect, emit).and_then(|mode| sweep(study, jobs, out, mode)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -386,13 +386,7 @@ impl Mode {
     }
 }
 
-fn sweep(
-    path: PathBuf,
-    jobs: Option<usize>,
-    out: Option<PathBuf>,
-    mode: Result<Mode>,
-) -> Result<()> {
-    let mode = mode?;
+fn sweep(path: PathBuf, jobs: Option<usize>, out: Option<PathBuf>, mode: Mode) -> Result<()> {
     let study = Study::load(&path)?;
     let stem = path
         .file_stem()

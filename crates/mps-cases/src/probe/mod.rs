@@ -90,18 +90,17 @@ pub trait Probe {
 /// series in `out`.
 pub fn build(
     spec: &ProbeSpec,
-    scene: &Scene,
     ctx: &Context,
     out: &mut Outputs<'_>,
 ) -> Result<Box<dyn Probe>, OutputError> {
     Ok(match spec {
         ProbeSpec::Crest(s) => Box::new(crest::probe(s, ctx, out)?),
-        ProbeSpec::Runup(s) => Box::new(runup::RunupProbe::new(s, scene, ctx, out)?),
+        ProbeSpec::Runup(s) => Box::new(runup::RunupProbe::new(s, ctx, out)?),
         ProbeSpec::Profile(s) => Box::new(profile::ProfileProbe::new(s)),
         ProbeSpec::Gauge(s) => Box::new(gauge::GaugeProbe::new(s, ctx, out)?),
         ProbeSpec::Pressure(s) => Box::new(pressure::PressureProbe::new(s, ctx, out)?),
         ProbeSpec::SurgeFront(s) => Box::new(surge_front::probe(s, ctx, out)?),
-        ProbeSpec::WallForce(s) => Box::new(wall_force::WallForceProbe::new(s, scene, ctx, out)?),
+        ProbeSpec::WallForce(s) => Box::new(wall_force::WallForceProbe::new(s, ctx, out)?),
     })
 }
 

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::{ProbeCheck, Scene, SceneError, SurfaceMethod, WallSide};
+use crate::scene::{ProbeCheck, SceneError, SurfaceMethod, WallSide};
 
 /// Wall run-up as the top particle reads it ([`SurfaceMethod::ParticleTop`]):
 /// the highest y of the particles `selection` (typically
@@ -97,10 +97,9 @@ pub(super) struct RunupProbe {
 }
 
 impl RunupProbe {
-    /// The gauge of `spec` on the wall of `scene`: creates `NAME.csv`.
+    /// The gauge of `spec`: creates `NAME.csv`.
     pub(super) fn new(
         spec: &RunupSpec,
-        scene: &Scene,
         ctx: &Context,
         out: &mut Outputs<'_>,
     ) -> Result<Self, OutputError> {
@@ -111,7 +110,7 @@ impl RunupProbe {
             surface,
         } = spec;
         let (wall, band, surface) = (*wall, *band, *surface);
-        let wall_x = scene.wall_x(wall);
+        let wall_x = ctx.wall_x(wall);
         let side = wall.name();
         let how = match surface {
             SurfaceMethod::FluidFraction => format!(

@@ -154,8 +154,8 @@ pub struct FluidFraction<'a> {
     radius: f64,
     /// A particle's share of a full neighbourhood per unit weight.
     share: f64,
-    /// The bed's face, m: no line is searched below it.
-    bed: f64,
+    /// Particle spacing, m.
+    l0: f64,
 }
 
 impl<'a> FluidFraction<'a> {
@@ -172,7 +172,7 @@ impl<'a> FluidFraction<'a> {
             solid: CellGrid::new(&p.pos, &solid, radius),
             radius,
             share,
-            bed: 0.5 * l0,
+            l0,
         }
     }
 
@@ -216,14 +216,15 @@ impl<'a> FluidFraction<'a> {
             fraction(sum(&fluid), sum(&solid), self.share)
         };
         // No fluid particle within r of (x, top + r): φ = 0 there.
-        let step = SEARCH_STEP * r / FRACTION_RADIUS;
+        // The bed's face: no line is searched below it.
+        let (step, bed) = (SEARCH_STEP * self.l0, 0.5 * self.l0);
         let mut dry = top + r;
         let wet = loop {
-            let y = (dry - step).max(self.bed);
+            let y = (dry - step).max(bed);
             if phi(y) >= WET_FRACTION {
                 break y;
             }
-            if y <= self.bed {
+            if y <= bed {
                 return None;
             }
             dry = y;

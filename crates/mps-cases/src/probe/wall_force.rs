@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Context, Frame, Outputs, Probe, ProbeRecord, ProbeSummary, Recorded, Row};
 use crate::output::OutputError;
-use crate::scene::{ProbeCheck, Scene, SceneError, WallSide};
+use crate::scene::{ProbeCheck, SceneError, WallSide};
 
 /// Horizontal force of the water on the wall whose column is x = `wall_x`,
 /// N per metre of depth, positive pushing the wall outward:
@@ -154,10 +154,9 @@ pub(super) struct WallForceProbe {
 }
 
 impl WallForceProbe {
-    /// The probe of `spec` on the wall of `scene`: creates `NAME.csv`.
+    /// The probe of `spec`: creates `NAME.csv`.
     pub(super) fn new(
         spec: &WallForceSpec,
-        scene: &Scene,
         ctx: &Context,
         out: &mut Outputs<'_>,
     ) -> Result<Self, OutputError> {
@@ -167,7 +166,7 @@ impl WallForceProbe {
             from,
             smoothing,
         } = spec;
-        let wall_x = scene.wall_x(*wall);
+        let wall_x = ctx.wall_x(*wall);
         let side = wall.name();
         let within = format!("steps ending at or after {from} s");
         let writer = out.series(
