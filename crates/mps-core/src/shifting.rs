@@ -45,7 +45,8 @@ pub enum Shifting {
     /// Rogers 2013, Comput. Methods Appl. Mech. Engrg. 265, 163–173): a
     /// fluid at rest is not shifted.
     Advective {
-        /// A, dimensionless. Default 1.
+        /// A, dimensionless. Default 0.25, chosen by measurement at three
+        /// spacings (method §3.8).
         #[serde(default = "default_advective_coefficient")]
         coefficient: f64,
         /// Largest shift per step, in units of l0. Default 0.05.
@@ -54,8 +55,9 @@ pub enum Shifting {
     },
 }
 
+/// Method §3.8: 0.25 beat 1 and no shifting at h/l0 = 10, 20 and 40.
 fn default_advective_coefficient() -> f64 {
-    1.0
+    0.25
 }
 
 fn default_coefficient() -> f64 {

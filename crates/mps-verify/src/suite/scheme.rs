@@ -104,7 +104,7 @@ pub struct SchemeResult {
     pub still_end: f64,
     /// Every scheme at every spacing.
     pub schemes: Vec<SchemeRuns>,
-    /// The ablation at the middle spacing: (ingredient taken out, figures).
+    /// The ablation at the middle spacing: (row of [`ablation_rows`], figures).
     pub ablation: Vec<(&'static str, Option<ChannelFigures>)>,
 }
 
@@ -136,20 +136,47 @@ fn scheme_channel_spec(tag: &str, n: f64, overrides: &[String]) -> RunSpec {
     channel_spec(format!("scheme_channel_{tag}_{n:.0}"), n, overrides)
 }
 
-/// The ablation's channel runs at the middle spacing, in the order of
-/// [`INGREDIENTS`]: the consistent scheme without each ingredient.
-fn ablation_specs(per_depth: &[f64]) -> Vec<RunSpec> {
+/// The advective shifting coefficient the solver used before measurement
+/// chose 0.25 (docs/method.md §3.8): the ablation's last row.
+const FORMER_SHIFTING: &str = "numerics.shifting={kind=\"advective\",coefficient=1}";
+
+/// The ablation's rows, (name, overrides): the consistent scheme without
+/// each of [`INGREDIENTS`] in turn, then with the former shifting
+/// coefficient.
+fn ablation_rows() -> Vec<(&'static str, Vec<String>)> {
     let consistent = &schemes()[2].2;
-    let n = per_depth[1];
-    (0..INGREDIENTS.len())
-        .map(|k| {
-            let without: Vec<String> = consistent
-                .iter()
-                .filter(|o| *o != INGREDIENTS[k].1)
-                .cloned()
-                .collect();
-            channel_spec(format!("scheme_ablation_{k}_{n:.0}"), n, &without)
+    let mut rows: Vec<(&'static str, Vec<String>)> = INGREDIENTS
+        .iter()
+        .map(|(name, taken)| {
+            let without = consistent.iter().filter(|o| o != taken).cloned().collect();
+            (*name, without)
         })
+        .collect();
+    let shifting = INGREDIENTS[0].1;
+    rows.push((
+        "A = 1 instead of 0.25 in the advective shifting (§3.8)",
+        consistent
+            .iter()
+            .map(|o| {
+                if o == shifting {
+                    FORMER_SHIFTING.to_string()
+                } else {
+                    o.clone()
+                }
+            })
+            .collect(),
+    ));
+    rows
+}
+
+/// The ablation's channel runs at the middle spacing, in the order of
+/// [`ablation_rows`].
+fn ablation_specs(per_depth: &[f64]) -> Vec<RunSpec> {
+    let n = per_depth[1];
+    ablation_rows()
+        .into_iter()
+        .enumerate()
+        .map(|(k, (_, ov))| channel_spec(format!("scheme_ablation_{k}_{n:.0}"), n, &ov))
         .collect()
 }
 
@@ -215,8 +242,8 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SchemeResult> {
         });
     }
     let mut ablation = Vec::new();
-    for ((name, _), spec) in INGREDIENTS.iter().zip(ablation_specs(&per_depth)) {
-        ablation.push((*name, channel_run(suite, &spec)?));
+    for ((name, _), spec) in ablation_rows().into_iter().zip(ablation_specs(&per_depth)) {
+        ablation.push((name, channel_run(suite, &spec)?));
     }
     Ok(SchemeResult {
         per_depth,
@@ -238,8 +265,8 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
         "# The consistent scheme ({} profile)\n\n\
          Three schemes (docs/method.md §3.8, §4, §6) at h/l0 = {}, {}, {}: the paper's approximate \
          projection, the exact projection, and the exact projection with four ingredients: \
-         advective particle shifting, a projection of the initial velocity, stretched initial \
-         columns and the mass-consistent initial velocity. The solver's default is still the \
+         advective particle shifting (A = 0.25), a projection of the initial velocity, stretched \
+         initial columns and the mass-consistent initial velocity. The solver's default is still the \
          paper's scheme; this page is the evidence for choosing a new one.\n\n\
          Still water: `still_water.toml` for {} s (the exact and paper schemes at the two coarser \
          spacings only). Channel: `solitary_channel.toml`, H/h = 0.4, inviscid, 1 s; celerity \
@@ -364,11 +391,12 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
     }
     page.push_str(&t.render());
     page.push_str(&format!(
-        "\n## Ablation (channel, h/l0 = {})\n\nThe consistent scheme with one ingredient taken out.\n\n",
+        "\n## Ablation (channel, h/l0 = {})\n\nThe consistent scheme with one ingredient \
+         taken out, and with the shifting coefficient it used before A = 0.25 was chosen.\n\n",
         sig(n[1], 3)
     ));
     let mut t = Table::new(&[
-        "taken out",
+        "taken out or changed",
         "celerity error",
         "crest height error, t = 1 s",
         "µs per particle-step",
