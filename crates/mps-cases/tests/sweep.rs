@@ -81,17 +81,7 @@ fn a_two_by_two_study_runs_four_scenes_and_a_second_call_skips_them() {
     assert!(ok, "{err}");
     assert!(err.contains("(3 skipped)"), "{err}");
     let again = std::fs::read_to_string(out.join("study.csv")).unwrap();
-    let strip = |t: &str| -> Vec<String> {
-        // Wall time differs from run to run: compare the rest.
-        t.lines()
-            .map(|l| {
-                let mut f: Vec<&str> = l.split(',').collect();
-                f.remove(4);
-                f.join(",")
-            })
-            .collect()
-    };
-    assert_eq!(strip(&again), strip(&table));
+    assert_eq!(without_wall_time(&again), without_wall_time(&table));
 }
 
 #[test]
@@ -228,4 +218,125 @@ fn a_job_array_runs_one_row_per_task_and_collect_gives_the_local_table() {
     assert!(!dir.path().join("x").exists());
     let (ok, _, err) = mps(&["sweep", &s, "--emit", "pbs", "d"]);
     assert!(!ok && err.contains("slurm"), "{err}");
+}
+
+/// The table without its wall-time column, which differs from run to run.
+fn without_wall_time(table: &str) -> Vec<String> {
+    let header = table.lines().next().unwrap_or_default();
+    let column = header
+        .split(',')
+        .position(|c| c == "wall_time_s")
+        .expect("a wall_time_s column");
+    table
+        .lines()
+        .map(|l| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            f.remove(column);
+            f.join(",")
+        })
+        .collect()
+}
+
+fn state(run: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(run.join("summary.json")).ok()?;
+    let j: serde_json::Value = serde_json::from_str(&text).ok()?;
+    j["status"]["state"].as_str().map(str::to_string)
+}
+
+#[test]
+fn a_study_killed_after_its_first_run_continues_to_the_uninterrupted_table() {
+    use std::os::unix::process::CommandExt;
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let s = study(
+        dir.path(),
+        // About half a second each: time for the kill to land mid-study.
+        "scene = \"tiny.toml\"\n[vary]\n\"numerics.end_time\" = [8.0, 9.0, 10.0]\n",
+    );
+    let whole = dir.path().join("whole");
+    let (ok, err) = sweep(&s, &whole);
+    assert!(ok, "{err}");
+
+    // One run at a time, in a process group of its own so that the kill
+    // takes the running `mps run` child with it.
+    let out = dir.path().join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mps"))
+        .args(["sweep", s.to_str().unwrap(), "--jobs", "1", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::null())
+        .process_group(0)
+        .spawn()
+        .unwrap();
+    let runs = || (0..3).map(|k| out.join(format!("run_{k:04}")));
+    let completed = || {
+        runs()
+            .filter(|r| state(r).as_deref() == Some("completed"))
+            .count()
+    };
+    let start = Instant::now();
+    while completed() == 0 {
+        assert!(child.try_wait().unwrap().is_none(), "the study ended first");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no run completed"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let killed = Command::new("kill")
+        .args(["-KILL", "--", &format!("-{}", child.id())])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    child.wait().unwrap();
+    let done = completed();
+    assert!(done < 3, "the kill came after the whole study");
+    assert!(!out.join("study.csv").exists());
+
+    let (ok, err) = sweep(&s, &out);
+    assert!(ok, "{err}");
+    assert!(err.contains(&format!("({done} skipped)")), "{err}");
+    let read = |d: &Path| std::fs::read_to_string(d.join("study.csv")).unwrap();
+    assert_eq!(
+        without_wall_time(&read(&out)),
+        without_wall_time(&read(&whole))
+    );
+}
+
+#[test]
+fn a_study_too_large_for_the_machine_is_refused_with_its_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = study(
+        dir.path(),
+        "scene = \"tiny.toml\"\n[vary]\n\"numerics.particle_spacing\" = [0.05, 1e-6]\n",
+    );
+    let out = dir.path().join("out");
+    let start = std::time::Instant::now();
+    let (ok, err) = sweep(&s, &out);
+    assert!(!ok);
+    assert!(err.contains("run 1"), "{err}");
+    assert!(err.contains("particles") && err.contains("GiB"), "{err}");
+    assert!(!out.exists(), "wrote {}", out.display());
+    // Not a speed figure: a guard against building the 2e11 particles (the
+    // hang this replaced grew past 4 GB in 15 s).
+    assert!(start.elapsed() < std::time::Duration::from_secs(10));
+}
+
+#[test]
+fn a_task_out_of_range_is_refused_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = study(
+        dir.path(),
+        "scene = \"tiny.toml\"\n[vary]\n\"fluid.depth\" = [0.2, 0.25]\n",
+    );
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_mps"))
+        .args(["sweep", s.to_str().unwrap(), "--task", "2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("--task 2 is out of range"), "{err}");
+    assert!(err.contains("2 runs"), "{err}");
+    assert!(!out.exists(), "wrote {}", out.display());
 }
