@@ -329,13 +329,15 @@ fn a_task_out_of_range_is_refused_and_writes_nothing() {
         "scene = \"tiny.toml\"\n[vary]\n\"fluid.depth\" = [0.2, 0.25]\n",
     );
     let out = dir.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_mps"))
-        .args(["sweep", s.to_str().unwrap(), "--task", "2", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success());
+    let (ok, _, err) = mps(&[
+        "sweep",
+        s.to_str().unwrap(),
+        "--task",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
     assert!(err.contains("--task 2 is out of range"), "{err}");
     assert!(err.contains("2 runs"), "{err}");
     assert!(!out.exists(), "wrote {}", out.display());
