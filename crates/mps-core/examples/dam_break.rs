@@ -10,8 +10,12 @@
 //! ```text
 //! cargo run --release -p mps-core --example dam_break -- \
 //!     [--spacings 0.025,0.0125,0.005] [--preconditioner jacobi|amg|both] \
-//!     [--threads 1] [--end 0.3]
+//!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both]
 //! ```
+//!
+//! `--scheme consistent` is the exact projection (mixed source γ = 0.2,
+//! negative pressures kept) with advective shifting (`docs/method.md` §3.8,
+//! §4); `paper` (the default) is the approximate projection above.
 //!
 //! Prints one table row per run: particles (walls and dummies included),
 //! steps done, µs per particle-step (wall time of `Simulation::step` ÷
@@ -22,15 +26,16 @@
 mod support;
 use clap::{Parser, ValueEnum};
 use mps_core::geometry::{dummy_layers_for, Tank};
-use mps_core::ppe::Preconditioner;
+use mps_core::ppe::{Preconditioner, Projection, SourceTerm};
 use mps_core::{
-    Bounds, Kernel, LinearSolver, Particles, Radii, Simulation, SolverConfig, TimeStep, Vec2,
+    Bounds, Kernel, LinearSolver, Particles, Radii, Shifting, Simulation, SolverConfig, TimeStep,
+    Vec2,
 };
 use std::time::{Duration, Instant};
 use support::{machine_busy_time, process_cpu_time};
 
 /// The dam-break particles and solver options at spacing `l0` with Δt `dt`.
-fn dam_break(l0: f64, dt: f64, pre: Preconditioner) -> Simulation {
+fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme) -> Simulation {
     let radii = Radii {
         number_density: 2.1,
         laplacian: 3.1,
@@ -47,6 +52,13 @@ fn dam_break(l0: f64, dt: f64, pre: Preconditioner) -> Simulation {
         max_iterations: 10_000,
         preconditioner: pre,
     };
+    if scheme == Scheme::Consistent {
+        cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
+        cfg.ppe.projection = Projection::exact();
+        cfg.ppe.clamp_negative = false;
+        cfg.shifting = Shifting::advective();
+        // The velocity starts at rest, so the initial projection has nothing to do.
+    }
     cfg.bounds = Some(Bounds {
         min: [-0.1, -0.1],
         max: [1.1, 2.0],
@@ -66,6 +78,7 @@ fn dam_break(l0: f64, dt: f64, pre: Preconditioner) -> Simulation {
 struct Row {
     l0: f64,
     pre: Preconditioner,
+    scheme: Scheme,
     particles: usize,
     fluid: usize,
     steps: usize,
@@ -77,16 +90,17 @@ struct Row {
     outcome: String,
 }
 
-fn run(l0: f64, dt: f64, end: f64, pre: Preconditioner, threads: usize) -> Row {
+fn run(l0: f64, dt: f64, end: f64, pre: Preconditioner, scheme: Scheme, threads: usize) -> Row {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut sim = dam_break(l0, dt, pre);
+        let mut sim = dam_break(l0, dt, pre, scheme);
         let mut row = Row {
             l0,
             pre,
+            scheme,
             particles: sim.particles.len(),
             fluid: sim.particles.count(mps_core::Kind::Fluid),
             steps: 0,
@@ -134,6 +148,17 @@ enum PreconditionerArg {
     Both,
 }
 
+/// The schemes of `--scheme`.
+#[derive(Clone, Copy, PartialEq, Debug, ValueEnum)]
+enum Scheme {
+    /// The approximate projection with the number-density source (the paper's).
+    Paper,
+    /// The exact projection with advective shifting.
+    Consistent,
+    /// Both, one after the other.
+    Both,
+}
+
 /// Times the dam break (see the module docs).
 #[derive(Parser)]
 struct Args {
@@ -149,6 +174,9 @@ struct Args {
     /// End time, s.
     #[arg(long, default_value_t = 0.3)]
     end: f64,
+    /// Scheme.
+    #[arg(long, value_enum, default_value = "paper")]
+    scheme: Scheme,
 }
 
 fn main() {
@@ -161,22 +189,30 @@ fn main() {
             vec![Preconditioner::Jacobi, Preconditioner::SmoothedAggregation]
         }
     };
+    let schemes = match args.scheme {
+        Scheme::Both => vec![Scheme::Paper, Scheme::Consistent],
+        s => vec![s],
+    };
     println!("dam break, {threads} thread(s), end time {end} s");
     println!(
-        "| spacing m | Δt ms | preconditioner | particles | fluid | steps | µs/particle-step | \
+        "| spacing m | Δt ms | scheme | preconditioner | particles | fluid | steps | µs/particle-step | \
          ms/step | PPE solve % | AMG setup % | neighbours % | predict % | ppe_assembly % | correct % |          iterations/solve (max) | other load (cores) | outcome |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for &l0 in &spacings {
         // The pairs (l0, Δt) timed: 0.025 → 1.0 ms, 0.0125 → 0.5 ms, 0.005 → 0.2 ms.
         let dt = 0.04 * l0;
-        for &pre in &pres {
-            let r = run(l0, dt, end, pre, threads);
+        for (&scheme, &pre) in schemes
+            .iter()
+            .flat_map(|s| pres.iter().map(move |p| (s, p)))
+        {
+            let r = run(l0, dt, end, pre, scheme, threads);
             let w = r.wall.as_secs_f64();
             println!(
-                "| {} | {:.2} | {:?} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) | {:.2} | {} |",
+                "| {} | {:.2} | {:?} | {:?} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) | {:.2} | {} |",
                 r.l0,
                 dt * 1e3,
+                r.scheme,
                 r.pre,
                 r.particles,
                 r.fluid,

@@ -68,6 +68,14 @@ fn default_max_shift() -> f64 {
 }
 
 impl Shifting {
+    /// [`Shifting::Advective`] with its default coefficient and cap.
+    pub fn advective() -> Self {
+        Shifting::Advective {
+            coefficient: default_advective_coefficient(),
+            max_shift: default_max_shift(),
+        }
+    }
+
     /// Checks A in (0, 1] and the cap in (0, 0.5].
     pub fn validate(&self) -> Result<(), ConfigError> {
         if let Some((coefficient, max_shift)) = self.parameters() {

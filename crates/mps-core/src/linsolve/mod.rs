@@ -203,7 +203,7 @@ fn dot(x: &[f64], y: &[f64], partial: &mut Vec<f64>) -> f64 {
 /// geometrically like `Vec::reserve`, so that sizes that wander from step
 /// to step (the PPE's unknowns and nonzeros do, by several per cent) stop
 /// reallocating once warmed up.
-fn room<T>(v: &mut Vec<T>, n: usize) {
+pub(crate) fn room<T>(v: &mut Vec<T>, n: usize) {
     if v.capacity() < n {
         v.reserve(n + n / 4 + 64 - v.len());
     }

@@ -14,6 +14,7 @@
 //! particle includes that of its dummies.
 
 use super::{Assembly, PpeInput, PressureProjection};
+use crate::linsolve::{room, CsrMatrix};
 use crate::neighbours::NeighbourList;
 use crate::operators::{Operators, CORRECTION_MIN_DET, DIM};
 use crate::particles::{Kind, Particles};
@@ -47,8 +48,10 @@ pub struct ExactProjection {
     known: Vec<Vec2>,
     /// d / n0, the factor from Ĝ to G.
     gradient_scale: f64,
-    /// Rows of ĜᵀĜ + ε K.
+    /// Upper triangles (columns ≥ the row) of the rows of ĜᵀĜ + ε K.
     rows: Vec<Vec<(u32, f64)>>,
+    /// Per row, the entries of the lower triangle, then a fill cursor.
+    lower: Vec<usize>,
 }
 
 thread_local! {
@@ -97,6 +100,53 @@ fn merge_sorted<T: Copy>(row: &mut Vec<(u32, T)>, add: impl Fn(&mut T, T)) {
     row.truncate(w);
 }
 
+/// The symmetric matrix whose rows from the diagonal on are `upper`
+/// (columns ascending), written to `a`; `lower` is scratch. Row u is the
+/// mirrored entries (l, u) of the rows l < u in ascending l, then `upper[u]`.
+fn mirror_upper(upper: &[Vec<(u32, f64)>], lower: &mut Vec<usize>, a: &mut CsrMatrix) {
+    let m = upper.len();
+    lower.clear();
+    lower.resize(m, 0);
+    for (u, row) in upper.iter().enumerate() {
+        for &(l, _) in row {
+            if l as usize > u {
+                lower[l as usize] += 1;
+            }
+        }
+    }
+    a.row_ptr.clear();
+    a.row_ptr.push(0);
+    let mut nnz = 0;
+    for (u, row) in upper.iter().enumerate() {
+        nnz += lower[u] + row.len();
+        a.row_ptr.push(nnz);
+    }
+    room(&mut a.cols, nnz);
+    room(&mut a.vals, nnz);
+    a.cols.resize(nnz, 0);
+    a.vals.resize(nnz, 0.0);
+    a.cols.truncate(nnz);
+    a.vals.truncate(nnz);
+    for (u, row) in upper.iter().enumerate() {
+        let at = a.row_ptr[u] + lower[u];
+        for (k, &(l, v)) in row.iter().enumerate() {
+            a.cols[at + k] = l;
+            a.vals[at + k] = v;
+        }
+        lower[u] = a.row_ptr[u];
+    }
+    for (u, row) in upper.iter().enumerate() {
+        for &(l, v) in row {
+            let l = l as usize;
+            if l > u {
+                a.cols[lower[l]] = u as u32;
+                a.vals[lower[l]] = v;
+                lower[l] += 1;
+            }
+        }
+    }
+}
+
 impl ExactProjection {
     /// The projection with stabilisation ε (§4.5), the weight γ of the
     /// compression-only density term (§4.4) and that term's relaxation.
@@ -114,6 +164,7 @@ impl ExactProjection {
             known: Vec::new(),
             gradient_scale: 0.0,
             rows: Vec::new(),
+            lower: Vec::new(),
         }
     }
 
@@ -263,6 +314,11 @@ impl ExactProjection {
 
     /// A = ĜᵀĜ + ε K (§4.2, §4.5), K the graph Laplacian of the Laplacian
     /// weights among the unknowns, scaled as ĜᵀĜ for smooth fields.
+    ///
+    /// Only the upper triangle (columns l ≥ u) is summed; the lower one is
+    /// its mirror. Entry (u, l) sums g_iu·g_il over the rows i that use both
+    /// in ascending i, and so does (l, u): the mirror has the bits a full
+    /// assembly would give, at half its products.
     fn normal_matrix(&mut self, inp: &PpeInput<'_>) {
         let (pos, nb, ops) = (inp.pos, inp.neighbours, inp.ops);
         let (g_rows, g_cols) = (&self.g_rows, &self.g_cols);
@@ -272,7 +328,7 @@ impl ExactProjection {
         self.rows.truncate(m);
         let stab = self.stabilisation * 2.0 * ops.lattice.n0 / (DIM * ops.lattice.lambda);
         let (unknown_of, particle_of) = (&asm.unknown_of, &asm.particle_of);
-        // Row u of ĜᵀĜ: Σ over the rows i using u of g_iu · g_il.
+        // Row u of ĜᵀĜ from column u on: Σ over the rows i using u of g_iu · g_il.
         self.rows.par_iter_mut().enumerate().for_each(|(u, row)| {
             row.clear();
             SLOTS.with(|slots| {
@@ -289,8 +345,12 @@ impl ExactProjection {
                     }
                     at => row[at as usize].1 += v,
                 };
+                let u32_u = u as u32;
                 for &(i, giu) in &g_cols[u] {
-                    for &(l, gil) in &g_rows[i as usize] {
+                    let gi = &g_rows[i as usize];
+                    // Ĝ's rows are sorted by column.
+                    let from = gi.partition_point(|e| e.0 < u32_u);
+                    for &(l, gil) in &gi[from..] {
                         add(l, giu.dot(&gil));
                     }
                 }
@@ -302,12 +362,14 @@ impl ExactProjection {
                         if unknown_of[v] != u32::MAX {
                             let w = ops.weight_lap((pos[v] - pos[k]).norm());
                             if w > 0.0 {
-                                add(unknown_of[v], -stab * w);
+                                if unknown_of[v] > u32_u {
+                                    add(unknown_of[v], -stab * w);
+                                }
                                 diag += stab * w;
                             }
                         }
                     }
-                    add(u as u32, diag);
+                    add(u32_u, diag);
                 }
                 for e in row.iter() {
                     slot[e.0 as usize] = u32::MAX;
@@ -316,11 +378,7 @@ impl ExactProjection {
             // Columns are unique now: any sort gives the same order.
             row.sort_unstable_by_key(|e| e.0);
         });
-        let a = &mut asm.system.matrix;
-        a.clear();
-        for row in &self.rows {
-            a.push_row(row);
-        }
+        mirror_upper(&self.rows, &mut self.lower, &mut asm.system.matrix);
         asm.system.diagonal_from_matrix();
     }
 
