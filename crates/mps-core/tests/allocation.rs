@@ -2,8 +2,8 @@
 //! simulation's workspace and is reused.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::Preconditioner;
-use mps_core::{LinearSolver, Simulation, SolverConfig, SourceTerm};
+use mps_core::ppe::{Preconditioner, Projection};
+use mps_core::{LinearSolver, Shifting, Simulation, SolverConfig, SourceTerm};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -27,33 +27,59 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The configurations checked: the default solver with either source,
+/// each preconditioner, and the consistent scheme (the exact projection
+/// with advective shifting, `docs/method.md` §3.8, §4).
+fn cases() -> Vec<(&'static str, SolverConfig)> {
+    let l0 = 0.5 / 12.0;
+    let base = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
+    let with = |f: &dyn Fn(&mut SolverConfig)| {
+        let mut cfg = base;
+        f(&mut cfg);
+        cfg
+    };
+    let solver = |pre| LinearSolver::ConjugateGradient {
+        tolerance: 1e-8,
+        max_iterations: 10_000,
+        preconditioner: pre,
+    };
+    vec![
+        ("default", base),
+        (
+            "mixed source",
+            with(&|c| c.ppe.source = SourceTerm::Mixed { gamma: 0.2 }),
+        ),
+        (
+            "Jacobi",
+            with(&|c| c.ppe.solver = solver(Preconditioner::Jacobi)),
+        ),
+        (
+            "multigrid",
+            with(&|c| c.ppe.solver = solver(Preconditioner::SmoothedAggregation)),
+        ),
+        (
+            "mixed source, multigrid",
+            with(&|c| {
+                c.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
+                c.ppe.solver = solver(Preconditioner::SmoothedAggregation);
+            }),
+        ),
+        (
+            "consistent scheme",
+            with(&|c| {
+                c.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
+                c.ppe.projection = Projection::exact();
+                c.ppe.clamp_negative = false;
+                c.shifting = Shifting::advective();
+            }),
+        ),
+    ]
+}
+
 #[test]
 fn steady_steps_do_not_allocate() {
     let l0 = 0.5 / 12.0;
-    let cases = [
-        (SourceTerm::NumberDensity, None),
-        (SourceTerm::Mixed { gamma: 0.2 }, None),
-        (SourceTerm::NumberDensity, Some(Preconditioner::Jacobi)),
-        (
-            SourceTerm::NumberDensity,
-            Some(Preconditioner::SmoothedAggregation),
-        ),
-        (
-            SourceTerm::Mixed { gamma: 0.2 },
-            Some(Preconditioner::SmoothedAggregation),
-        ),
-    ];
-    // None: the default solver.
-    for (source, preconditioner) in cases {
-        let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
-        cfg.ppe.source = source;
-        if let Some(pre) = preconditioner {
-            cfg.ppe.solver = LinearSolver::ConjugateGradient {
-                tolerance: 1e-8,
-                max_iterations: 10_000,
-                preconditioner: pre,
-            };
-        }
+    for (label, cfg) in cases() {
         let p = still_water_tank(1.0, 0.5, 0.7, l0, dummy_layers_for(3.1));
         let mut sim = Simulation::new(p, cfg).unwrap();
         for _ in 0..200 {
@@ -69,10 +95,7 @@ fn steady_steps_do_not_allocate() {
             }
             ALLOCATIONS.load(Ordering::Relaxed) - before
         });
-        println!("{source:?} {preconditioner:?}: {during} allocations in 50 steady steps");
-        assert_eq!(
-            during, 0,
-            "{source:?} {preconditioner:?}: {during} allocations in 50 steps"
-        );
+        println!("{label}: {during} allocations in 50 steady steps");
+        assert_eq!(during, 0, "{label}: {during} allocations in 50 steps");
     }
 }

@@ -13,6 +13,7 @@
 //! −D u* + γ max(0, n^k − n0)/(n0 Δt) (§4.4). The divergence of a wall
 //! particle includes that of its dummies.
 
+use super::block_rows::BlockRows;
 use super::{Assembly, PpeInput, PressureProjection};
 use crate::linsolve::{room, CsrMatrix};
 use crate::neighbours::NeighbourList;
@@ -22,8 +23,26 @@ use crate::Vec2;
 use nalgebra::Matrix2;
 use rayon::prelude::*;
 
-/// Rows or columns of Ĝ: (index, 2-vector) entries.
-type GradientEntries = Vec<Vec<(u32, Vec2)>>;
+/// Columns of Ĝ in compressed form: column u holds the (fluid row,
+/// 2-vector) entries `entries[ptr[u]..ptr[u + 1]]`, rows ascending.
+#[derive(Debug, Clone, Default)]
+struct Columns {
+    ptr: Vec<usize>,
+    entries: Vec<(u32, Vec2)>,
+}
+
+impl Columns {
+    /// Column `u`.
+    #[inline]
+    fn col(&self, u: usize) -> &[(u32, Vec2)] {
+        &self.entries[self.ptr[u]..self.ptr[u + 1]]
+    }
+
+    /// The columns in order.
+    fn iter(&self) -> impl Iterator<Item = &[(u32, Vec2)]> + '_ {
+        (0..self.ptr.len().saturating_sub(1)).map(move |u| self.col(u))
+    }
+}
 
 /// The exact projection: its options, its last assembly (with the rows and
 /// columns of Ĝ, which the correction reuses) and its scratch.
@@ -41,15 +60,15 @@ pub struct ExactProjection {
     /// M_i⁻¹ of each particle (the identity but at fluid particles).
     minv: Vec<Matrix2<f64>>,
     /// Rows of Ĝ by particle, columns the unknowns.
-    g_rows: GradientEntries,
+    g_rows: BlockRows<(u32, Vec2)>,
     /// Columns of Ĝ by unknown, rows the fluid particles.
-    g_cols: GradientEntries,
+    g_cols: Columns,
     /// Ĥ_i, the known part of each gradient.
     known: Vec<Vec2>,
     /// d / n0, the factor from Ĝ to G.
     gradient_scale: f64,
     /// Upper triangles (columns ≥ the row) of the rows of ĜᵀĜ + ε K.
-    rows: Vec<Vec<(u32, f64)>>,
+    rows: BlockRows<(u32, f64)>,
     /// Per row, the entries of the lower triangle, then a fill cursor.
     lower: Vec<usize>,
 }
@@ -103,7 +122,7 @@ fn merge_sorted<T: Copy>(row: &mut Vec<(u32, T)>, add: impl Fn(&mut T, T)) {
 /// The symmetric matrix whose rows from the diagonal on are `upper`
 /// (columns ascending), written to `a`; `lower` is scratch. Row u is the
 /// mirrored entries (l, u) of the rows l < u in ascending l, then `upper[u]`.
-fn mirror_upper(upper: &[Vec<(u32, f64)>], lower: &mut Vec<usize>, a: &mut CsrMatrix) {
+fn mirror_upper(upper: &BlockRows<(u32, f64)>, lower: &mut Vec<usize>, a: &mut CsrMatrix) {
     let m = upper.len();
     lower.clear();
     lower.resize(m, 0);
@@ -159,11 +178,11 @@ impl ExactProjection {
             owner: Vec::new(),
             hydrostatic_offset: Vec::new(),
             minv: Vec::new(),
-            g_rows: Vec::new(),
-            g_cols: Vec::new(),
+            g_rows: BlockRows::default(),
+            g_cols: Columns::default(),
             known: Vec::new(),
             gradient_scale: 0.0,
-            rows: Vec::new(),
+            rows: BlockRows::default(),
             lower: Vec::new(),
         }
     }
@@ -244,41 +263,43 @@ impl ExactProjection {
         let (pos, nb, kind, ops) = (inp.pos, inp.neighbours, inp.kind, inp.ops);
         let n = pos.len();
         let (owner, minv, hydro) = (&self.owner, &self.minv, &self.hydrostatic_offset);
-        self.g_rows.resize_with(n, Vec::new);
-        self.g_rows.truncate(n);
-        self.known.clear();
-        self.known.resize(n, Vec2::zeros());
-        self.g_rows
-            .par_iter_mut()
-            .zip(self.known.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (row, h))| {
-                row.clear();
-                if kind[i] != Kind::Fluid {
-                    return;
-                }
-                let mut own = Vec2::zeros();
-                for &j in nb.of(i) {
-                    let j = j as usize;
-                    if let Some(aij) = moment_weight(pos, ops, i, j) {
-                        own += aij;
-                        if let Some(c) = column(inp, owner, j) {
-                            let gij = minv[j] * aij;
-                            row.push((c, gij));
-                            if kind[j] == Kind::Dummy {
-                                *h += gij * hydro[j];
-                            }
-                        }
+        self.g_rows.fill(n, |i, row| {
+            if kind[i] != Kind::Fluid {
+                return;
+            }
+            let mut own = Vec2::zeros();
+            for &j in nb.of(i) {
+                let j = j as usize;
+                if let Some(aij) = moment_weight(pos, ops, i, j) {
+                    own += aij;
+                    if let Some(c) = column(inp, owner, j) {
+                        row.push((c, minv[j] * aij));
                     }
                 }
-                if let Some(c) = column(inp, owner, i) {
-                    row.push((c, minv[i] * own));
+            }
+            if let Some(c) = column(inp, owner, i) {
+                row.push((c, minv[i] * own));
+            }
+            merge_sorted(row, |x, y| *x += y);
+            // A zero entry (own = 0 on a symmetric neighbourhood) is no
+            // coupling; an isolated particle then has no column and keeps p = 0.
+            row.retain(|e| e.1 != Vec2::zeros());
+        });
+        self.known.clear();
+        self.known.resize(n, Vec2::zeros());
+        self.known.par_iter_mut().enumerate().for_each(|(i, h)| {
+            if kind[i] != Kind::Fluid {
+                return;
+            }
+            for &j in nb.of(i) {
+                let j = j as usize;
+                if kind[j] == Kind::Dummy && owner[j] != u32::MAX {
+                    if let Some(aij) = moment_weight(pos, ops, i, j) {
+                        *h += (minv[j] * aij) * hydro[j];
+                    }
                 }
-                merge_sorted(row, |x, y| *x += y);
-                // A zero entry (own = 0 on a symmetric neighbourhood) is no
-                // coupling; an isolated particle then has no column and keeps p = 0.
-                row.retain(|e| e.1 != Vec2::zeros());
-            });
+            }
+        });
     }
 
     /// Numbers the columns that some gradient uses, in particle order, and
@@ -288,7 +309,7 @@ impl ExactProjection {
         let asm = &mut self.assembly;
         asm.unknown_of.clear();
         asm.unknown_of.resize(n, u32::MAX);
-        for row in &self.g_rows {
+        for row in self.g_rows.iter() {
             for &(c, _) in row {
                 asm.unknown_of[c as usize] = 0;
             }
@@ -301,13 +322,30 @@ impl ExactProjection {
             }
         }
         let m = asm.particle_of.len();
-        self.g_cols.resize_with(m, Vec::new);
-        self.g_cols.truncate(m);
-        self.g_cols.iter_mut().for_each(Vec::clear);
-        for (i, row) in self.g_rows.iter_mut().enumerate() {
-            for e in row.iter_mut() {
+        let cols = &mut self.g_cols;
+        // Counts, then offsets, then the entries by ascending row.
+        cols.ptr.clear();
+        cols.ptr.resize(m + 1, 0);
+        for i in 0..self.g_rows.len() {
+            for e in self.g_rows.row_mut(i) {
                 e.0 = asm.unknown_of[e.0 as usize];
-                self.g_cols[e.0 as usize].push((i as u32, e.1));
+                cols.ptr[e.0 as usize + 1] += 1;
+            }
+        }
+        for u in 0..m {
+            cols.ptr[u + 1] += cols.ptr[u];
+        }
+        let nnz = cols.ptr[m];
+        room(&mut cols.entries, nnz);
+        cols.entries.resize(nnz, (0, Vec2::zeros()));
+        cols.entries.truncate(nnz);
+        self.lower.clear();
+        self.lower.extend_from_slice(&cols.ptr[..m]);
+        for (i, row) in self.g_rows.iter().enumerate() {
+            for &(u, g) in row {
+                let at = &mut self.lower[u as usize];
+                cols.entries[*at] = (i as u32, g);
+                *at += 1;
             }
         }
     }
@@ -324,13 +362,10 @@ impl ExactProjection {
         let (g_rows, g_cols) = (&self.g_rows, &self.g_cols);
         let asm = &mut self.assembly;
         let m = asm.particle_of.len();
-        self.rows.resize_with(m, Vec::new);
-        self.rows.truncate(m);
         let stab = self.stabilisation * 2.0 * ops.lattice.n0 / (DIM * ops.lattice.lambda);
         let (unknown_of, particle_of) = (&asm.unknown_of, &asm.particle_of);
         // Row u of ĜᵀĜ from column u on: Σ over the rows i using u of g_iu · g_il.
-        self.rows.par_iter_mut().enumerate().for_each(|(u, row)| {
-            row.clear();
+        self.rows.fill(m, |u, row| {
             SLOTS.with(|slots| {
                 let mut slot = slots.borrow_mut();
                 if slot.len() < m {
@@ -346,8 +381,8 @@ impl ExactProjection {
                     at => row[at as usize].1 += v,
                 };
                 let u32_u = u as u32;
-                for &(i, giu) in &g_cols[u] {
-                    let gi = &g_rows[i as usize];
+                for &(i, giu) in g_cols.col(u) {
+                    let gi = g_rows.row(i as usize);
                     // Ĝ's rows are sorted by column.
                     let from = gi.partition_point(|e| e.0 < u32_u);
                     for &(l, gil) in &gi[from..] {
@@ -396,7 +431,8 @@ impl ExactProjection {
         let rhs = &mut asm.system.rhs;
         rhs.resize(m, 0.0);
         rhs.par_iter_mut().enumerate().for_each(|(u, b)| {
-            *b = -g_cols[u]
+            *b = -g_cols
+                .col(u)
                 .iter()
                 .map(|&(i, giu)| giu.dot(&known[i as usize]))
                 .sum::<f64>();
@@ -434,7 +470,7 @@ impl ExactProjection {
         let c = self.gradient_scale;
         let (x, rows, known) = (&self.assembly.system.x, &self.g_rows, &self.known);
         out.par_iter_mut().enumerate().for_each(|(i, g)| {
-            *g = match rows.get(i) {
+            *g = match (i < rows.len()).then(|| rows.row(i)) {
                 Some(row) if !row.is_empty() || known[i] != Vec2::zeros() => {
                     (row.iter()
                         .map(|&(u, giu)| giu * x[u as usize])

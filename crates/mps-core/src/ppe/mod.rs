@@ -13,6 +13,7 @@
 //! simulation uses is chosen once, in [`PpeSystem::new`].
 
 mod approximate;
+mod block_rows;
 mod exact;
 
 pub use approximate::ApproximateProjection;

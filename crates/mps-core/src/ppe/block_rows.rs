@@ -1,0 +1,124 @@
+//! Rows of varying length, filled in parallel and kept between steps
+//! without reallocating: the rows of Ĝ and of ĜᵀĜ in the exact projection,
+//! whose lengths follow the particles and wander from step to step.
+
+use crate::linsolve::room;
+use crate::neighbours::BLOCK;
+use rayon::prelude::*;
+
+/// [`BLOCK`] rows: their entries one after another, and where each ends.
+#[derive(Debug, Clone)]
+struct Block<T> {
+    data: Vec<T>,
+    ends: Vec<usize>,
+    /// The row being filled.
+    scratch: Vec<T>,
+}
+
+/// Rows stored by blocks of [`BLOCK`] rows, one buffer per block: blocks
+/// fill in parallel, each row by one sequential call, so the entries do
+/// not depend on the thread count; buffers grow with slack and are reused.
+#[derive(Debug, Clone)]
+pub(crate) struct BlockRows<T> {
+    blocks: Vec<Block<T>>,
+    n: usize,
+}
+
+impl<T> Default for BlockRows<T> {
+    /// No rows.
+    fn default() -> Self {
+        Self {
+            blocks: Vec::new(),
+            n: 0,
+        }
+    }
+}
+
+impl<T: Copy + Send + Sync> BlockRows<T> {
+    /// Sets `n` rows, row i being what `fill(i, row)` leaves in `row`
+    /// (handed over empty).
+    pub(crate) fn fill(&mut self, n: usize, fill: impl Fn(usize, &mut Vec<T>) + Sync) {
+        self.n = n;
+        let nb = n.div_ceil(BLOCK);
+        if self.blocks.len() < nb {
+            self.blocks.resize_with(nb, || Block {
+                data: Vec::new(),
+                ends: Vec::new(),
+                scratch: Vec::new(),
+            });
+        }
+        self.blocks[..nb]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(b, blk)| {
+                let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+                blk.data.clear();
+                blk.ends.clear();
+                for i in lo..hi {
+                    blk.scratch.clear();
+                    fill(i, &mut blk.scratch);
+                    let len = blk.data.len() + blk.scratch.len();
+                    room(&mut blk.data, len);
+                    blk.data.extend_from_slice(&blk.scratch);
+                    blk.ends.push(blk.data.len());
+                }
+            });
+    }
+
+    /// Number of rows.
+    pub(crate) fn len(&self) -> usize {
+        self.n
+    }
+
+    fn span(&self, i: usize) -> (usize, usize, usize) {
+        let (b, k) = (i / BLOCK, i % BLOCK);
+        let ends = &self.blocks[b].ends;
+        (b, if k == 0 { 0 } else { ends[k - 1] }, ends[k])
+    }
+
+    /// Row `i`.
+    #[inline]
+    pub(crate) fn row(&self, i: usize) -> &[T] {
+        let (b, s, e) = self.span(i);
+        &self.blocks[b].data[s..e]
+    }
+
+    /// Row `i`, to change its entries in place.
+    pub(crate) fn row_mut(&mut self, i: usize) -> &mut [T] {
+        let (b, s, e) = self.span(i);
+        &mut self.blocks[b].data[s..e]
+    }
+
+    /// The rows in order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &[T]> + '_ {
+        (0..self.n).map(move |i| self.row(i))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{BlockRows, BLOCK};
+
+    #[test]
+    fn rows_of_every_length_across_blocks_come_back_as_filled() {
+        let mut rows = BlockRows::<u32>::default();
+        let n = 2 * BLOCK + 7;
+        let make = |i: usize| {
+            (0..(i % 5) as u32)
+                .map(|k| k + i as u32)
+                .collect::<Vec<_>>()
+        };
+        rows.fill(n, |i, r| r.extend(make(i)));
+        assert_eq!(rows.len(), n);
+        for i in 0..n {
+            assert_eq!(rows.row(i), make(i).as_slice(), "row {i}");
+        }
+        // Fewer rows the second time: the rest is gone, the rows are new.
+        rows.fill(BLOCK + 1, |i, r| r.push(7 * i as u32));
+        assert_eq!(rows.len(), BLOCK + 1);
+        assert_eq!(rows.iter().count(), BLOCK + 1);
+        assert_eq!(rows.row(BLOCK), &[7 * BLOCK as u32]);
+        rows.row_mut(3)[0] = 1;
+        assert_eq!(rows.row(3), &[1]);
+    }
+}
