@@ -10,9 +10,15 @@
 //! - `ppe_solve/{amg_cold,amg_warm}/<size>`: the same with
 //!   `Preconditioner::SmoothedAggregation` (hierarchy setup included, as in
 //!   a step);
+//! - `ppe_assembly_exact/<size>`: `ExactProjection::assemble` (GᵀG + ε K
+//!   and its right-hand side, `docs/method.md` §4.2) on the same input;
 //! - `step/<size>`, `step_amg/<size>`: one full `Simulation::step` with
 //!   Jacobi and with AMG, each iteration on a fresh clone of the settled
-//!   simulation (the clone is not timed).
+//!   simulation (the clone is not timed);
+//! - `step_consistent/<size>`: the same with
+//!   `Method::with_consistent_scheme` (exact projection, advective shifting),
+//!   from the same settled particles (its first step, so the initial
+//!   projection's solve is timed as well).
 //!
 //! Every stage runs on a rayon worker (`rayon::scope`), as inside
 //! `Simulation::step`; `ppe_solve/pcg_cold_outside_pool/{2k,10k}` calls the
@@ -34,7 +40,7 @@ use criterion::{
     criterion_group, criterion_main, BatchSize, BenchmarkGroup, Criterion, SamplingMode, Throughput,
 };
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{ApproximateProjection, PpeInput, Preconditioner};
+use mps_core::ppe::{ApproximateProjection, PpeInput, PpeSystem, Preconditioner};
 use mps_core::{LinearSolver, NeighbourList, PressureProjection, Simulation, SolverConfig};
 use std::hint::black_box;
 use std::sync::OnceLock;
@@ -215,6 +221,22 @@ fn ppe_assembly(c: &mut Criterion) {
     g.finish();
 }
 
+fn ppe_assembly_exact(c: &mut Criterion) {
+    let mut g = configure(c, "ppe_assembly_exact", false);
+    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
+        g.throughput(Throughput::Elements(particles_of(per_depth)));
+        g.bench_function(name, |b| {
+            let fx = fixture(k);
+            let input = fx.input();
+            let mut cfg = *fx.sim.config();
+            cfg.method = cfg.method.with_consistent_scheme();
+            let mut sys = PpeSystem::new(&cfg);
+            b.iter(|| on_pool(|| sys.get_mut().assemble(black_box(&input))));
+        });
+    }
+    g.finish();
+}
+
 fn ppe_solve(c: &mut Criterion) {
     let mut g = configure(c, "ppe_solve", true);
     let pcg = JACOBI;
@@ -312,7 +334,30 @@ fn step(c: &mut Criterion) {
         });
     }
     g.finish();
+    let mut g = configure(c, "step_consistent", true);
+    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
+        g.throughput(Throughput::Elements(particles_of(per_depth)));
+        g.bench_function(name, |b| {
+            let fx = fixture(k);
+            let mut cfg = *fx.sim.config();
+            cfg.ppe.solver = AMG;
+            cfg.method = cfg.method.with_consistent_scheme();
+            b.iter_batched_ref(
+                || Simulation::new(fx.sim.particles.clone(), cfg).expect("valid config"),
+                |sim| sim.step().expect("step"),
+                BatchSize::PerIteration,
+            );
+        });
+    }
+    g.finish();
 }
 
-criterion_group!(benches, neighbours, ppe_assembly, ppe_solve, step);
+criterion_group!(
+    benches,
+    neighbours,
+    ppe_assembly,
+    ppe_assembly_exact,
+    ppe_solve,
+    step
+);
 criterion_main!(benches);

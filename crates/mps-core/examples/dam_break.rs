@@ -13,9 +13,9 @@
 //!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both]
 //! ```
 //!
-//! `--scheme consistent` is the exact projection (mixed source γ = 0.2,
-//! negative pressures kept) with advective shifting (`docs/method.md` §3.8,
-//! §4); `paper` (the default) is the approximate projection above.
+//! `--scheme consistent` is `Method::with_consistent_scheme` (the exact
+//! projection with advective shifting, `docs/method.md` §7.7); `paper` (the
+//! default) is the approximate projection above.
 //!
 //! Prints one table row per run: particles (walls and dummies included),
 //! steps done, µs per particle-step (wall time of `Simulation::step` ÷
@@ -26,10 +26,9 @@
 mod support;
 use clap::{Parser, ValueEnum};
 use mps_core::geometry::{dummy_layers_for, Tank};
-use mps_core::ppe::{Preconditioner, Projection, SourceTerm};
+use mps_core::ppe::Preconditioner;
 use mps_core::{
-    Bounds, Kernel, LinearSolver, Particles, Radii, Shifting, Simulation, SolverConfig, TimeStep,
-    Vec2,
+    Bounds, Kernel, LinearSolver, Particles, Radii, Simulation, SolverConfig, TimeStep, Vec2,
 };
 use std::time::{Duration, Instant};
 use support::{machine_busy_time, process_cpu_time};
@@ -53,11 +52,8 @@ fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme) -> Simulatio
         preconditioner: pre,
     };
     if scheme == Scheme::Consistent {
-        cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
-        cfg.ppe.projection = Projection::exact();
-        cfg.ppe.clamp_negative = false;
-        cfg.shifting = Shifting::advective();
-        // The velocity starts at rest, so the initial projection has nothing to do.
+        // The water starts at rest: the initial projection has nothing to do.
+        cfg.method = cfg.method.with_consistent_scheme();
     }
     cfg.bounds = Some(Bounds {
         min: [-0.1, -0.1],

@@ -2,8 +2,8 @@
 //! simulation's workspace and is reused.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::{Preconditioner, Projection};
-use mps_core::{LinearSolver, Shifting, Simulation, SolverConfig, SourceTerm};
+use mps_core::ppe::Preconditioner;
+use mps_core::{LinearSolver, Simulation, SolverConfig, SourceTerm};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -29,7 +29,7 @@ static GLOBAL: Counting = Counting;
 
 /// The configurations checked: the default solver with either source,
 /// each preconditioner, and the consistent scheme (the exact projection
-/// with advective shifting, `docs/method.md` §3.8, §4).
+/// with advective shifting and the initial projection, `docs/method.md` §7.7).
 fn cases() -> Vec<(&'static str, SolverConfig)> {
     let l0 = 0.5 / 12.0;
     let base = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
@@ -66,12 +66,7 @@ fn cases() -> Vec<(&'static str, SolverConfig)> {
         ),
         (
             "consistent scheme",
-            with(&|c| {
-                c.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
-                c.ppe.projection = Projection::exact();
-                c.ppe.clamp_negative = false;
-                c.shifting = Shifting::advective();
-            }),
+            with(&|c| c.method = c.method.with_consistent_scheme()),
         ),
     ]
 }

@@ -83,6 +83,26 @@ impl Default for Method {
 }
 
 impl Method {
+    /// These choices with the consistent scheme's pressure solve, shifting
+    /// and start (`docs/method.md` §7.7): the exact projection (§4) with
+    /// the mixed source γ = 0.2 and negative pressures kept, advective
+    /// shifting with its defaults (§3.8), and the initial projection (§6).
+    /// The rest (kernel, radii, time step, ...) is kept; a solitary wave's
+    /// initial-state options belong to its scene.
+    pub fn with_consistent_scheme(self) -> Self {
+        Self {
+            ppe: PpeOptions {
+                source: ppe::SourceTerm::Mixed { gamma: 0.2 },
+                projection: ppe::Projection::exact(),
+                clamp_negative: false,
+                ..self.ppe
+            },
+            shifting: Shifting::advective(),
+            initial_projection: true,
+            ..self
+        }
+    }
+
     /// Checks every choice; the field names are those of the `[numerics]`
     /// table (`ppe.solver.tolerance`, ...).
     pub fn validate(&self) -> Result<(), ConfigError> {

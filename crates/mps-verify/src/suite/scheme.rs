@@ -434,3 +434,23 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
         lines,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{scenes, schemes};
+    use mps_cases::Scene;
+
+    /// The page's consistent scheme, as scene overrides, is the solver's
+    /// `Method::with_consistent_scheme` (one definition, two spellings).
+    #[test]
+    fn the_consistent_overrides_are_the_solvers_consistent_scheme() {
+        let consistent = &schemes()[2];
+        assert_eq!(consistent.0, "consistent");
+        let base = Scene::from_toml_str_with(scenes::CHANNEL, &[], None).unwrap();
+        let scene = Scene::from_toml_str_with(scenes::CHANNEL, &consistent.2, None).unwrap();
+        assert_eq!(
+            scene.numerics.method,
+            base.numerics.method.with_consistent_scheme()
+        );
+    }
+}
