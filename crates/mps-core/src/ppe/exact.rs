@@ -23,23 +23,25 @@ use crate::Vec2;
 use nalgebra::Matrix2;
 use rayon::prelude::*;
 
-/// Columns of Ĝ in compressed form: column u holds the (fluid row,
-/// 2-vector) entries `entries[ptr[u]..ptr[u + 1]]`, rows ascending.
+/// Columns of Ĝ in compressed form: column u holds the entries
+/// `entries[ptr[u]..ptr[u + 1]]`, rows ascending, each (fluid row i, the
+/// entry's place in row i, g_iu). The place is where row i's columns
+/// from u on start, so ĜᵀĜ's upper triangle needs no search.
 #[derive(Debug, Clone, Default)]
 struct Columns {
     ptr: Vec<usize>,
-    entries: Vec<(u32, Vec2)>,
+    entries: Vec<(u32, u32, Vec2)>,
 }
 
 impl Columns {
     /// Column `u`.
     #[inline]
-    fn col(&self, u: usize) -> &[(u32, Vec2)] {
+    fn col(&self, u: usize) -> &[(u32, u32, Vec2)] {
         &self.entries[self.ptr[u]..self.ptr[u + 1]]
     }
 
     /// The columns in order.
-    fn iter(&self) -> impl Iterator<Item = &[(u32, Vec2)]> + '_ {
+    fn iter(&self) -> impl Iterator<Item = &[(u32, u32, Vec2)]> + '_ {
         (0..self.ptr.len().saturating_sub(1)).map(move |u| self.col(u))
     }
 }
@@ -337,14 +339,14 @@ impl ExactProjection {
         }
         let nnz = cols.ptr[m];
         room(&mut cols.entries, nnz);
-        cols.entries.resize(nnz, (0, Vec2::zeros()));
+        cols.entries.resize(nnz, (0, 0, Vec2::zeros()));
         cols.entries.truncate(nnz);
         self.lower.clear();
         self.lower.extend_from_slice(&cols.ptr[..m]);
         for (i, row) in self.g_rows.iter().enumerate() {
-            for &(u, g) in row {
+            for (k, &(u, g)) in row.iter().enumerate() {
                 let at = &mut self.lower[u as usize];
-                cols.entries[*at] = (i as u32, g);
+                cols.entries[*at] = (i as u32, k as u32, g);
                 *at += 1;
             }
         }
@@ -381,11 +383,9 @@ impl ExactProjection {
                     at => row[at as usize].1 += v,
                 };
                 let u32_u = u as u32;
-                for &(i, giu) in g_cols.col(u) {
-                    let gi = g_rows.row(i as usize);
-                    // Ĝ's rows are sorted by column.
-                    let from = gi.partition_point(|e| e.0 < u32_u);
-                    for &(l, gil) in &gi[from..] {
+                // Ĝ's rows are sorted by column: row i's from column u on.
+                for &(i, from, giu) in g_cols.col(u) {
+                    for &(l, gil) in &g_rows.row(i as usize)[from as usize..] {
                         add(l, giu.dot(&gil));
                     }
                 }
@@ -434,7 +434,7 @@ impl ExactProjection {
             *b = -g_cols
                 .col(u)
                 .iter()
-                .map(|&(i, giu)| giu.dot(&known[i as usize]))
+                .map(|&(i, _, giu)| giu.dot(&known[i as usize]))
                 .sum::<f64>();
         });
         // −D u* of each particle, added to its column's unknown.
@@ -492,7 +492,7 @@ impl ExactProjection {
         out.extend(self.g_cols.iter().map(|col| {
             -c * col
                 .iter()
-                .map(|&(i, giu)| giu.dot(&vel[i as usize]))
+                .map(|&(i, _, giu)| giu.dot(&vel[i as usize]))
                 .sum::<f64>()
         }));
     }
