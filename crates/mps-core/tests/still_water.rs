@@ -254,6 +254,50 @@ fn results_are_identical_at_one_and_two_threads() {
     }
 }
 
+/// The consistent scheme (exact projection, advective shifting, initial
+/// projection) on a tank of more than one block of 512 rows, with a
+/// moving start so that the shifting acts: the same bits at one and two
+/// threads.
+#[test]
+fn the_consistent_scheme_is_identical_at_one_and_two_threads() {
+    let run_with = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let l0 = DEPTH / 24.0;
+            let mut cfg = config(l0);
+            cfg.method = cfg.method.with_consistent_scheme();
+            let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
+            for i in 0..p.len() {
+                if p.kind[i] == Kind::Fluid {
+                    let x = p.pos[i].x;
+                    p.vel[i].x = 0.3 * (-((x - 0.5) / 0.15).powi(2)).exp();
+                }
+            }
+            let mut sim = Simulation::new(p, cfg).unwrap();
+            for _ in 0..40 {
+                sim.step().unwrap();
+            }
+            sim.particles
+        })
+    };
+    let (a, b) = (run_with(1), run_with(2));
+    assert!(a.count(Kind::Fluid) > 1024, "more than two blocks of rows");
+    let bits = |v: &[mps_core::Vec2]| {
+        v.iter()
+            .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&a.pos), bits(&b.pos));
+    assert_eq!(bits(&a.vel), bits(&b.vel));
+    assert_eq!(
+        a.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
+        b.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
+    );
+}
+
 /// The velocity projection of the first step (docs/method.md §6): a
 /// horizontal velocity that varies along x, as the solitary wave's does,
 /// loses its divergent part once and for all.
