@@ -71,7 +71,8 @@ pub struct ExactProjection {
     gradient_scale: f64,
     /// Upper triangles (columns ≥ the row) of the rows of ĜᵀĜ + ε K.
     rows: BlockRows<(u32, f64)>,
-    /// Per row, the entries of the lower triangle, then a fill cursor.
+    /// Scratch: fill cursors of Ĝ's columns, then per row of ĜᵀĜ the
+    /// entries of its lower triangle and their fill cursor.
     lower: Vec<usize>,
 }
 
