@@ -207,34 +207,29 @@ fn neighbours(c: &mut Criterion) {
     g.finish();
 }
 
-fn ppe_assembly(c: &mut Criterion) {
-    let mut g = configure(c, "ppe_assembly", false);
-    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
-        g.throughput(Throughput::Elements(particles_of(per_depth)));
-        g.bench_function(name, |b| {
-            let fx = fixture(k);
-            let input = fx.input();
-            let mut sys = fx.projection();
-            b.iter(|| on_pool(|| sys.assemble(black_box(&input))));
-        });
-    }
-    g.finish();
-}
-
-fn ppe_assembly_exact(c: &mut Criterion) {
-    let mut g = configure(c, "ppe_assembly_exact", false);
+/// The group `group`: the assembly of the projection of the fixture's
+/// options changed by `tweak`, on the settled input.
+fn assembly_group(c: &mut Criterion, group: &str, tweak: fn(&mut SolverConfig)) {
+    let mut g = configure(c, group, false);
     for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
         g.throughput(Throughput::Elements(particles_of(per_depth)));
         g.bench_function(name, |b| {
             let fx = fixture(k);
             let input = fx.input();
             let mut cfg = *fx.sim.config();
-            cfg.method = cfg.method.with_consistent_scheme();
+            tweak(&mut cfg);
             let mut sys = PpeSystem::new(&cfg);
             b.iter(|| on_pool(|| sys.get_mut().assemble(black_box(&input))));
         });
     }
     g.finish();
+}
+
+fn ppe_assembly(c: &mut Criterion) {
+    assembly_group(c, "ppe_assembly", |_| {});
+    assembly_group(c, "ppe_assembly_exact", |cfg| {
+        cfg.method = cfg.method.with_consistent_scheme();
+    });
 }
 
 fn ppe_solve(c: &mut Criterion) {
@@ -319,29 +314,23 @@ fn step(c: &mut Criterion) {
         });
     }
     g.finish();
-    let mut g = configure(c, "step_amg", true);
+    step_group(c, "step_amg", |_| {});
+    step_group(c, "step_consistent", |cfg| {
+        cfg.method = cfg.method.with_consistent_scheme();
+    });
+}
+
+/// The group `group`: one step of a new simulation of the settled
+/// particles with AMG and the fixture's options changed by `tweak`.
+fn step_group(c: &mut Criterion, group: &str, tweak: fn(&mut SolverConfig)) {
+    let mut g = configure(c, group, true);
     for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
         g.throughput(Throughput::Elements(particles_of(per_depth)));
         g.bench_function(name, |b| {
             let fx = fixture(k);
             let mut cfg = *fx.sim.config();
             cfg.ppe.solver = AMG;
-            b.iter_batched_ref(
-                || Simulation::new(fx.sim.particles.clone(), cfg).expect("valid config"),
-                |sim| sim.step().expect("step"),
-                BatchSize::PerIteration,
-            );
-        });
-    }
-    g.finish();
-    let mut g = configure(c, "step_consistent", true);
-    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
-        g.throughput(Throughput::Elements(particles_of(per_depth)));
-        g.bench_function(name, |b| {
-            let fx = fixture(k);
-            let mut cfg = *fx.sim.config();
-            cfg.ppe.solver = AMG;
-            cfg.method = cfg.method.with_consistent_scheme();
+            tweak(&mut cfg);
             b.iter_batched_ref(
                 || Simulation::new(fx.sim.particles.clone(), cfg).expect("valid config"),
                 |sim| sim.step().expect("step"),
@@ -352,12 +341,5 @@ fn step(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(
-    benches,
-    neighbours,
-    ppe_assembly,
-    ppe_assembly_exact,
-    ppe_solve,
-    step
-);
+criterion_group!(benches, neighbours, ppe_assembly, ppe_solve, step);
 criterion_main!(benches);

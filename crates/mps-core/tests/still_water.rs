@@ -4,7 +4,8 @@
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::{
-    Bounds, Kind, Projection, Simulation, SolverConfig, SourceTerm, StepRecord, TankWalls,
+    Bounds, Kind, Particles, Projection, Simulation, SolverConfig, SourceTerm, StepRecord,
+    TankWalls,
 };
 
 const WIDTH: f64 = 1.0;
@@ -220,26 +221,90 @@ fn a_lattice_of_still_water_is_held_up_by_the_exact_projection() {
     assert!(exact < 0.05 * 9.81, "exact projection: {exact} m/s²");
 }
 
+/// A horizontal velocity that varies along x, as the solitary wave's does.
+fn add_gaussian_flow(p: &mut Particles) {
+    for i in 0..p.len() {
+        if p.kind[i] == Kind::Fluid {
+            let x = p.pos[i].x;
+            p.vel[i].x = 0.3 * (-((x - 0.5) / 0.15).powi(2)).exp();
+        }
+    }
+}
+
+/// [`config`] with the consistent scheme (`Method::with_consistent_scheme`).
+fn config_consistent(l0: f64) -> SolverConfig {
+    let mut cfg = config(l0);
+    cfg.method = cfg.method.with_consistent_scheme();
+    cfg
+}
+
+/// A run compared at one and two threads.
+struct ThreadCase {
+    make: fn(f64) -> SolverConfig,
+    /// Depth over spacing.
+    per_depth: f64,
+    steps: usize,
+    /// Start from [`add_gaussian_flow`] instead of rest.
+    moving: bool,
+    fewest_fluid: usize,
+}
+
 #[test]
 fn results_are_identical_at_one_and_two_threads() {
-    for make in [config, config_exact] {
+    // The consistent scheme runs on more than two blocks of 512 rows, from
+    // a moving start so that its shifting acts.
+    let cases = [
+        ThreadCase {
+            make: config,
+            per_depth: 10.0,
+            steps: 100,
+            moving: false,
+            fewest_fluid: 0,
+        },
+        ThreadCase {
+            make: config_exact,
+            per_depth: 10.0,
+            steps: 100,
+            moving: false,
+            fewest_fluid: 0,
+        },
+        ThreadCase {
+            make: config_consistent,
+            per_depth: 24.0,
+            steps: 40,
+            moving: true,
+            fewest_fluid: 1025,
+        },
+    ];
+    for ThreadCase {
+        make,
+        per_depth,
+        steps,
+        moving,
+        fewest_fluid,
+    } in cases
+    {
         let run_with = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
             pool.install(|| {
-                let l0 = DEPTH / 10.0;
+                let l0 = DEPTH / per_depth;
                 let cfg = make(l0);
-                let p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
+                let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
+                if moving {
+                    add_gaussian_flow(&mut p);
+                }
                 let mut sim = Simulation::new(p, cfg).unwrap();
-                for _ in 0..100 {
+                for _ in 0..steps {
                     sim.step().unwrap();
                 }
                 sim.particles
             })
         };
         let (a, b) = (run_with(1), run_with(2));
+        assert!(a.count(Kind::Fluid) >= fewest_fluid);
         let bits = |v: &[mps_core::Vec2]| {
             v.iter()
                 .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
@@ -254,50 +319,6 @@ fn results_are_identical_at_one_and_two_threads() {
     }
 }
 
-/// The consistent scheme (exact projection, advective shifting, initial
-/// projection) on a tank of more than one block of 512 rows, with a
-/// moving start so that the shifting acts: the same bits at one and two
-/// threads.
-#[test]
-fn the_consistent_scheme_is_identical_at_one_and_two_threads() {
-    let run_with = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let l0 = DEPTH / 24.0;
-            let mut cfg = config(l0);
-            cfg.method = cfg.method.with_consistent_scheme();
-            let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
-            for i in 0..p.len() {
-                if p.kind[i] == Kind::Fluid {
-                    let x = p.pos[i].x;
-                    p.vel[i].x = 0.3 * (-((x - 0.5) / 0.15).powi(2)).exp();
-                }
-            }
-            let mut sim = Simulation::new(p, cfg).unwrap();
-            for _ in 0..40 {
-                sim.step().unwrap();
-            }
-            sim.particles
-        })
-    };
-    let (a, b) = (run_with(1), run_with(2));
-    assert!(a.count(Kind::Fluid) > 1024, "more than two blocks of rows");
-    let bits = |v: &[mps_core::Vec2]| {
-        v.iter()
-            .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(bits(&a.pos), bits(&b.pos));
-    assert_eq!(bits(&a.vel), bits(&b.vel));
-    assert_eq!(
-        a.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
-        b.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
-    );
-}
-
 /// The velocity projection of the first step (docs/method.md §6): a
 /// horizontal velocity that varies along x, as the solitary wave's does,
 /// loses its divergent part once and for all.
@@ -307,12 +328,7 @@ fn the_velocity_projection_removes_energy_once_and_leaves_the_particles() {
     let cfg = config_exact(l0);
     let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
     let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, layers);
-    for i in 0..p.len() {
-        if p.kind[i] == Kind::Fluid {
-            let x = p.pos[i].x;
-            p.vel[i].x = 0.3 * (-((x - 0.5) / 0.15).powi(2)).exp();
-        }
-    }
+    add_gaussian_flow(&mut p);
     let pos = p.pos.clone();
     let mut sim = Simulation::new(p, cfg).unwrap();
     let kinetic = sim.energy().0;

@@ -38,6 +38,20 @@ impl<T: Copy + Send + Sync> BlockRows<T> {
     /// Sets `n` rows, row i being what `fill(i, row)` leaves in `row`
     /// (handed over empty).
     pub(crate) fn fill(&mut self, n: usize, fill: impl Fn(usize, &mut Vec<T>) + Sync) {
+        // A slice of zero-sized values allocates nothing.
+        let mut none = vec![(); n];
+        self.fill_with(&mut none, |i, row, _| fill(i, row));
+    }
+
+    /// Sets one row per element of `side`, row i being what
+    /// `fill(i, row, &mut side[i])` leaves in `row` (handed over empty); the
+    /// call may also write its row's `side[i]`.
+    pub(crate) fn fill_with<S: Send>(
+        &mut self,
+        side: &mut [S],
+        fill: impl Fn(usize, &mut Vec<T>, &mut S) + Sync,
+    ) {
+        let n = side.len();
         self.n = n;
         let nb = n.div_ceil(BLOCK);
         if self.blocks.len() < nb {
@@ -49,14 +63,14 @@ impl<T: Copy + Send + Sync> BlockRows<T> {
         }
         self.blocks[..nb]
             .par_iter_mut()
+            .zip(side.par_chunks_mut(BLOCK))
             .enumerate()
-            .for_each(|(b, blk)| {
-                let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            .for_each(|(b, (blk, side))| {
                 blk.data.clear();
                 blk.ends.clear();
-                for i in lo..hi {
+                for (k, s) in side.iter_mut().enumerate() {
                     blk.scratch.clear();
-                    fill(i, &mut blk.scratch);
+                    fill(b * BLOCK + k, &mut blk.scratch, s);
                     let len = blk.data.len() + blk.scratch.len();
                     room(&mut blk.data, len);
                     blk.data.extend_from_slice(&blk.scratch);

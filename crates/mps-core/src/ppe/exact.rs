@@ -266,7 +266,9 @@ impl ExactProjection {
         let (pos, nb, kind, ops) = (inp.pos, inp.neighbours, inp.kind, inp.ops);
         let n = pos.len();
         let (owner, minv, hydro) = (&self.owner, &self.minv, &self.hydrostatic_offset);
-        self.g_rows.fill(n, |i, row| {
+        self.known.clear();
+        self.known.resize(n, Vec2::zeros());
+        self.g_rows.fill_with(&mut self.known, |i, row, h| {
             if kind[i] != Kind::Fluid {
                 return;
             }
@@ -276,7 +278,11 @@ impl ExactProjection {
                 if let Some(aij) = moment_weight(pos, ops, i, j) {
                     own += aij;
                     if let Some(c) = column(inp, owner, j) {
-                        row.push((c, minv[j] * aij));
+                        let gij = minv[j] * aij;
+                        row.push((c, gij));
+                        if kind[j] == Kind::Dummy {
+                            *h += gij * hydro[j];
+                        }
                     }
                 }
             }
@@ -287,21 +293,6 @@ impl ExactProjection {
             // A zero entry (own = 0 on a symmetric neighbourhood) is no
             // coupling; an isolated particle then has no column and keeps p = 0.
             row.retain(|e| e.1 != Vec2::zeros());
-        });
-        self.known.clear();
-        self.known.resize(n, Vec2::zeros());
-        self.known.par_iter_mut().enumerate().for_each(|(i, h)| {
-            if kind[i] != Kind::Fluid {
-                return;
-            }
-            for &j in nb.of(i) {
-                let j = j as usize;
-                if kind[j] == Kind::Dummy && owner[j] != u32::MAX {
-                    if let Some(aij) = moment_weight(pos, ops, i, j) {
-                        *h += (minv[j] * aij) * hydro[j];
-                    }
-                }
-            }
         });
     }
 
