@@ -517,21 +517,39 @@ mod tests {
 
     #[test]
     fn an_error_from_done_starts_no_further_run() {
+        use std::sync::atomic::AtomicBool;
         let started = AtomicUsize::new(0);
+        let refused = AtomicBool::new(false);
         let r = execute(
             10,
             1,
-            |_| {
+            |i| {
                 started.fetch_add(1, Ordering::SeqCst);
-                // Long against the caller's handling of a result.
-                std::thread::sleep(std::time::Duration::from_millis(50));
+                // A run that starts before run 1's result is handled lasts
+                // until well after it is, so that the stop is set before the
+                // worker asks for the next run, however the threads are
+                // scheduled. Run 2 may or may not have started by then.
+                if i >= 2 {
+                    while !refused.load(Ordering::SeqCst) {
+                        std::thread::yield_now();
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(100));
+                }
             },
-            |i, _, _| if i == 1 { Err(i) } else { Ok(()) },
+            |i, _, _| {
+                if i == 1 {
+                    refused.store(true, Ordering::SeqCst);
+                    Err(i)
+                } else {
+                    Ok(())
+                }
+            },
         );
         assert_eq!(r, Err(1));
-        // Runs 0 and 1, and run 2, which had started when run 1's result
-        // came back.
-        assert_eq!(started.load(Ordering::SeqCst), 3);
+        // Runs 0 and 1, and at most run 2, which may have started while run
+        // 1's result was on its way back.
+        let n = started.load(Ordering::SeqCst);
+        assert!((2..=3).contains(&n), "{n} runs started");
     }
 
     #[test]
