@@ -157,17 +157,20 @@ pub enum InitialCondition {
     /// Water at rest, 0 < y ≤ h across the tank.
     #[default]
     StillWater,
-    /// A solitary wave (method §6): η(x) = H / cosh²((x − x0) / sqrt(4h³/(3H))),
-    /// fluid in 0 < y ≤ h + η(x), horizontal velocity uniform over the depth
-    /// (see [`SolitaryVelocity`]), v = 0.
+    /// A solitary wave (method §6): η(x) = H / cosh²((x − x0) / k), k as
+    /// [`SolitaryProfile`] says, fluid in 0 < y ≤ h + η(x), velocity as
+    /// [`SolitaryVelocity`] says.
     SolitaryWave {
         /// Wave height H above still water, m (required).
         height: f64,
         /// Crest position x0, m (required).
         crest_x: f64,
-        /// Which velocity profile. Default `"paper"`.
+        /// Which velocity field. Default `"paper"`.
         #[serde(default)]
         velocity: SolitaryVelocity,
+        /// The width of the profile. Default `"first_order"`.
+        #[serde(default)]
+        profile: SolitaryProfile,
         /// How the columns are filled up to h + η. Default `"lattice"`
         /// (method §6).
         #[serde(default)]
@@ -193,8 +196,24 @@ pub enum SolitaryVelocity {
     #[default]
     Paper,
     /// u = c η / (h + η), c = sqrt(g (h + H)): mass conservation in the frame
-    /// moving with the crest.
+    /// moving with the crest; v = 0.
     MassConsistent,
+    /// The mass-consistent u with v = −y ∂u/∂x: divergence-free, and tangent
+    /// to the surface in the frame moving with the crest (Serre's field).
+    DivergenceFree,
+}
+
+/// Width of the solitary wave's sech² profile (method §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SolitaryProfile {
+    /// k = sqrt(4 h³ / (3 H)): the first-order (Boussinesq) wave, the paper's.
+    #[default]
+    FirstOrder,
+    /// k = sqrt(4 h² (h + H) / (3 H)): the solitary wave of the Serre
+    /// (Green–Naghdi) equations, wider by sqrt(1 + H/h), close to the
+    /// higher-order theories' width at large H/h.
+    Serre,
 }
 
 /// Resolution, method choices and run length.
@@ -496,16 +515,25 @@ impl Scene {
         toml::to_string(self).expect("a scene always serialises to TOML")
     }
 
-    /// The solitary-wave parameters, if that is the initial condition:
-    /// (H, x0, velocity profile).
-    fn solitary(&self) -> Option<(f64, f64, SolitaryVelocity)> {
+    /// The solitary wave and its velocity field, if that is the initial
+    /// condition.
+    fn solitary(&self) -> Option<(SolitaryWave, SolitaryVelocity)> {
         match self.fluid.initial {
             InitialCondition::SolitaryWave {
                 height,
                 crest_x,
                 velocity,
+                profile,
                 ..
-            } => Some((height, crest_x, velocity)),
+            } => Some((
+                SolitaryWave {
+                    depth: self.fluid.depth,
+                    height,
+                    crest_x,
+                    profile,
+                },
+                velocity,
+            )),
             _ => None,
         }
     }
@@ -513,7 +541,7 @@ impl Scene {
     /// Initial free-surface elevation η(x) above h, m (0 unless a solitary wave).
     pub fn initial_eta(&self, x: f64) -> f64 {
         match self.solitary() {
-            Some((big_h, x0, _)) => solitary_wave(self.fluid.depth, big_h, x0).eta(x),
+            Some((wave, _)) => wave.eta(x),
             None => 0.0,
         }
     }
@@ -586,20 +614,18 @@ impl Scene {
             InitialCondition::StillWater => {
                 tank.add_fluid(&mut p, 0.0, width, |_| h, |_, _| Vec2::zeros());
             }
-            InitialCondition::SolitaryWave {
-                height,
-                crest_x,
-                velocity,
-                columns,
-            } => {
-                let wave = solitary_wave(h, height, crest_x);
+            InitialCondition::SolitaryWave { columns, .. } => {
+                let (wave, field) = self.solitary().expect("a solitary wave");
                 tank.fill(
                     columns,
                     &mut p,
                     0.0,
                     width,
                     |x| h + wave.eta(x),
-                    |x, _| Vec2::new(wave.velocity(velocity, g, x), 0.0),
+                    |x, y| {
+                        let (u, v) = wave.velocity(field, g, x, y);
+                        Vec2::new(u, v)
+                    },
                 );
             }
             InitialCondition::DamBreak {
@@ -635,15 +661,6 @@ pub struct Prepared<'a> {
     pub config: ValidConfig,
     /// What validation found doubtful.
     pub warnings: Vec<Warning>,
-}
-
-/// The solitary wave of depth `h`, height `big_h`, crest at `x0`.
-fn solitary_wave(h: f64, big_h: f64, x0: f64) -> SolitaryWave {
-    SolitaryWave {
-        depth: h,
-        height: big_h,
-        crest_x: x0,
-    }
 }
 
 fn file_label(source: Option<&Path>) -> String {

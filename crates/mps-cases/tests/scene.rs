@@ -461,25 +461,44 @@ fn still_water_builds_the_lattice() {
 #[test]
 fn solitary_wave_velocities_follow_the_chosen_profile() {
     let (h, big_h, g, x0): (f64, f64, f64, f64) = (0.4, 0.12, 9.81, 3.0);
-    for (profile, set) in [
-        (SolitaryVelocity::Paper, "fluid.initial.velocity=paper"),
+    let c = (g * (h + big_h)).sqrt();
+    let first_order = (4.0 * h.powi(3) / (3.0 * big_h)).sqrt();
+    let serre = (4.0 * h * h * (h + big_h) / (3.0 * big_h)).sqrt();
+    for (field, k, set) in [
+        (
+            SolitaryVelocity::Paper,
+            first_order,
+            &["fluid.initial.velocity=paper"][..],
+        ),
         (
             SolitaryVelocity::MassConsistent,
-            "fluid.initial.velocity=mass_consistent",
+            first_order,
+            &["fluid.initial.velocity=mass_consistent"][..],
+        ),
+        (
+            SolitaryVelocity::DivergenceFree,
+            serre,
+            &[
+                "fluid.initial.velocity=divergence_free",
+                "fluid.initial.profile=serre",
+            ][..],
         ),
     ] {
-        let (p, _) = with(&[set]).build().unwrap();
+        let (p, _) = with(set).build().unwrap();
         for i in p.fluid_indices() {
-            let x = p.pos[i].x;
-            let eta = big_h
-                / ((x - x0) / (4.0 * h.powi(3) / (3.0 * big_h)).sqrt())
-                    .cosh()
-                    .powi(2);
-            let u = match profile {
-                SolitaryVelocity::Paper => eta / h * (g * h).sqrt(),
-                SolitaryVelocity::MassConsistent => (g * (h + big_h)).sqrt() * eta / (h + eta),
+            let (x, y) = (p.pos[i].x, p.pos[i].y);
+            let s = ((x - x0) / k).cosh().powi(-2);
+            let eta = big_h * s;
+            let (u, v) = match field {
+                SolitaryVelocity::Paper => (eta / h * (g * h).sqrt(), 0.0),
+                SolitaryVelocity::MassConsistent => (c * eta / (h + eta), 0.0),
+                SolitaryVelocity::DivergenceFree => {
+                    let deta = -2.0 * eta * ((x - x0) / k).tanh() / k;
+                    (c * eta / (h + eta), -y * c * h * deta / (h + eta).powi(2))
+                }
             };
-            assert!((p.vel[i].x - u).abs() < 1e-12 && p.vel[i].y == 0.0);
+            assert!((p.vel[i].x - u).abs() < 1e-12, "{field:?}");
+            assert!((p.vel[i].y - v).abs() < 1e-12, "{field:?}");
             assert!(p.pos[i].y <= h + eta + 1e-9);
         }
         // The crest column reaches h + H.

@@ -7,12 +7,7 @@ use mps_cases::solitary::SolitaryWave;
 /// Long-wave celerity of a solitary wave, c = sqrt(g (h + H)), m/s
 /// ([`SolitaryWave::celerity`], `docs/method.md` §6).
 pub fn celerity(g: f64, depth: f64, height: f64) -> f64 {
-    SolitaryWave {
-        depth,
-        height,
-        crest_x: 0.0,
-    }
-    .celerity(g)
+    SolitaryWave::first_order(depth, height, 0.0).celerity(g)
 }
 
 /// Third-order celerity (Grimshaw 1971, in Fenton 1972):

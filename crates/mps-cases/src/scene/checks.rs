@@ -6,7 +6,7 @@ use std::collections::HashSet;
 use mps_core::{ConfigError, TimeStep, ValidConfig};
 
 use super::{
-    solitary_wave, InitialCondition, Scene, SceneError, Warning, BREAKING_LIMIT, COURANT_LIMIT,
+    InitialCondition, Scene, SceneError, Warning, BREAKING_LIMIT, COURANT_LIMIT,
     COURANT_RECOMMENDED, MIN_PARTICLES_PER_HEIGHT, TAIL_FRACTION,
 };
 
@@ -170,8 +170,8 @@ impl Scene {
                 height, crest_x, ..
             } => {
                 self.check_wave_height(v, height)?;
-                self.check_wave_fits(v, height, crest_x)?;
-                self.warn_truncated_wave(v, height, crest_x);
+                self.check_wave_fits(v, crest_x)?;
+                self.warn_truncated_wave(v);
                 Ok(())
             }
             InitialCondition::DamBreak {
@@ -294,12 +294,12 @@ impl Scene {
 
     /// The solitary wave's crest position x0: the part above H/2 inside the
     /// tank.
-    fn check_wave_fits(&self, v: &mut Validator, big_h: f64, x0: f64) -> Result<(), SceneError> {
-        let (h, width) = (self.fluid.depth, self.right_wall_x());
+    fn check_wave_fits(&self, v: &mut Validator, x0: f64) -> Result<(), SceneError> {
+        let width = self.right_wall_x();
         if !x0.is_finite() {
             return Err(v.error("fluid.initial.crest_x", format!("must be finite, got {x0}")));
         }
-        let wave = solitary_wave(h, big_h, x0);
+        let (wave, _) = self.solitary().expect("a solitary wave");
         let k = wave.length_scale();
         // Half-width at η = H/2: cosh² = 2.
         let half = k * (2f64.sqrt()).acosh();
@@ -330,9 +330,10 @@ impl Scene {
     }
 
     /// Warns when the solitary wave's tails are cut by a wall.
-    fn warn_truncated_wave(&self, v: &mut Validator, big_h: f64, x0: f64) {
-        let (h, width) = (self.fluid.depth, self.right_wall_x());
-        let wave = solitary_wave(h, big_h, x0);
+    fn warn_truncated_wave(&self, v: &mut Validator) {
+        let width = self.right_wall_x();
+        let (wave, _) = self.solitary().expect("a solitary wave");
+        let (big_h, x0) = (wave.height, wave.crest_x);
         let k = wave.length_scale();
         // Tails: warn when η at a wall exceeds TAIL_FRACTION H.
         let tail = wave.tail_distance(TAIL_FRACTION);
@@ -421,8 +422,10 @@ impl Scene {
     pub fn velocity_scale(&self) -> f64 {
         let fall = (2.0 * self.fluid.gravity * self.max_initial_level()).sqrt();
         let initial = match self.solitary() {
-            Some((big_h, x0, profile)) => {
-                solitary_wave(self.fluid.depth, big_h, x0).velocity(profile, self.fluid.gravity, x0)
+            Some((wave, field)) => {
+                let crest = (wave.crest_x, wave.depth + wave.height);
+                let (u, v) = wave.velocity(field, self.fluid.gravity, crest.0, crest.1);
+                u.hypot(v)
             }
             None => 0.0,
         };

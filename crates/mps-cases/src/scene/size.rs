@@ -78,7 +78,7 @@ impl Scene {
                 height, crest_x, ..
             } => {
                 // ∫₀^W H sech²((x − x0) / k) dx = H k [tanh((W − x0)/k) + tanh(x0/k)].
-                let k = super::solitary_wave(h, height, crest_x).length_scale();
+                let k = self.solitary().expect("a solitary wave").0.length_scale();
                 width * h + height * k * (((width - crest_x) / k).tanh() + (crest_x / k).tanh())
             }
             InitialCondition::DamBreak {

@@ -148,11 +148,7 @@ pub struct LongTank {
 impl LongTank {
     /// The tank for depth `h`, height `big_h`, spacing `l0`, gravity `g`.
     pub fn at(h: f64, big_h: f64, l0: f64, g: f64) -> Self {
-        let wave = SolitaryWave {
-            depth: h,
-            height: big_h,
-            crest_x: 0.0,
-        };
+        let wave = SolitaryWave::first_order(h, big_h, 0.0);
         let crest_x = (wave.tail_distance(TAIL_FRACTION) / l0).ceil() * l0;
         Self {
             crest_x,

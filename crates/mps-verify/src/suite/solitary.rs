@@ -352,11 +352,7 @@ fn theory_profile(w: &Wave, t: f64) -> Vec<(f64, f64)> {
     (0..=300)
         .map(|k| {
             let x = 7.5 * k as f64 / 300.0;
-            let wave = SolitaryWave {
-                depth: w.depth,
-                height: w.height,
-                crest_x: w.x0 + w.celerity * t,
-            };
+            let wave = SolitaryWave::first_order(w.depth, w.height, w.x0 + w.celerity * t);
             (x, wave.eta(x))
         })
         .collect()

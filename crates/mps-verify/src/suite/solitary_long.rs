@@ -152,12 +152,7 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<LongChannelResult> {
     let scene = Scene::from_toml_str_with(specs[0].base, &specs[0].overrides, None)?;
     let wave = Wave::of(&scene)?;
     let wavelength = 2.0
-        * SolitaryWave {
-            depth: wave.depth,
-            height: wave.height,
-            crest_x: wave.x0,
-        }
-        .tail_distance(TAIL_FRACTION);
+        * SolitaryWave::first_order(wave.depth, wave.height, wave.x0).tail_distance(TAIL_FRACTION);
     let one = |suite: &mut Suite, spec: &RunSpec| -> anyhow::Result<_> {
         let o = suite.run_spec(spec)?;
         Ok(long_run(&o, &wave, wavelength).map_err(|e| e.to_string()))
