@@ -85,12 +85,27 @@ impl Tank {
     ) {
         let l0 = self.l0;
         let eps = 1e-9 * l0;
+        // Volume-matched columns: the volume so far, in particles, and the
+        // particles placed so far.
+        let (mut volume, mut placed) = (0.0, 0usize);
         for i in 1..self.columns() {
             let x = i as f64 * l0;
             if x < x_min - eps || x > x_max + eps {
                 continue;
             }
-            let (rows, dy) = fill.rows(surface(x), l0);
+            let top = surface(x);
+            let (rows, dy) = match fill {
+                ColumnFill::VolumeMatched => {
+                    // Rounding the running total, not each column, keeps
+                    // the rounding errors from adding up (method §6).
+                    volume += cell_area(&surface, x - 0.5 * l0, x + 0.5 * l0) / (l0 * l0);
+                    let total = (volume.round().max(0.0) as usize).max(placed);
+                    let rows = total - placed;
+                    placed = total;
+                    (rows, if rows > 0 { top / rows as f64 } else { l0 })
+                }
+                _ => fill.rows(top, l0),
+            };
             for k in 1..=rows {
                 let y = k as f64 * dy;
                 p.push(Vec2::new(x, y), velocity(x, y), Kind::Fluid);
@@ -110,14 +125,32 @@ pub enum ColumnFill {
     /// round(top / l0) rows spaced evenly, the top row at the surface: the
     /// vertical spacing is within l0 / (2 round(top / l0)) of l0.
     Stretched,
+    /// Rows spaced evenly with the top row at the surface, as `Stretched`,
+    /// but as many as keep the running total of particles the nearest whole
+    /// number to the fluid's area so far over l0²: any run of columns holds
+    /// its area to within one particle, where rounding each column can err
+    /// by half a particle the same way over a whole crest.
+    VolumeMatched,
+}
+
+/// ∫ surface(x) dx over [a, b] by Simpson's rule on 8 panels, m².
+fn cell_area(surface: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    const PANELS: usize = 8;
+    let h = (b - a) / PANELS as f64;
+    let inner: f64 = (1..PANELS)
+        .map(|k| surface(a + k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 })
+        .sum();
+    (surface(a) + inner + surface(b)) * h / 3.0
 }
 
 impl ColumnFill {
-    /// (number of rows, vertical spacing) of a column whose surface is at `top`.
+    /// (number of rows, vertical spacing) of a column whose surface is at
+    /// `top`, alone; a volume-matched column also depends on those before it
+    /// (`Tank::fill`), and alone is a stretched one.
     pub fn rows(self, top: f64, l0: f64) -> (usize, f64) {
         match self {
             ColumnFill::Lattice => ((top / l0 + 1e-9).floor().max(0.0) as usize, l0),
-            ColumnFill::Stretched => {
+            ColumnFill::Stretched | ColumnFill::VolumeMatched => {
                 let rows = (top / l0).round().max(0.0) as usize;
                 (rows, if rows > 0 { top / rows as f64 } else { l0 })
             }
@@ -147,7 +180,9 @@ pub fn still_water_tank(
 
 #[cfg(test)]
 mod tests {
-    use super::ColumnFill;
+    use super::{ColumnFill, Tank};
+    use crate::particles::Particles;
+    use crate::Vec2;
 
     #[test]
     fn a_stretched_column_ends_at_its_surface_and_keeps_its_spacing_near_l0() {
@@ -165,5 +200,69 @@ mod tests {
         assert_eq!(ColumnFill::Lattice.rows(0.5, l0), (10, 0.05));
         // The lattice stops at or below the surface.
         assert_eq!(ColumnFill::Lattice.rows(0.574, l0), (11, 0.05));
+    }
+
+    #[test]
+    fn volume_matched_columns_hold_the_area_of_any_run_to_one_particle() {
+        let tank = Tank {
+            width: 4.0,
+            wall_height: 1.0,
+            l0: 0.025,
+            dummy_layers: 2,
+        };
+        // A solitary-wave-like hump whose crest plateau is 0.4 of a particle
+        // above a whole number of rows (26.6 l0): rounding each column puts
+        // 27 in every one of them.
+        let surface = |x: f64| 0.5 + 0.165 / ((x - 2.0) / 0.9).cosh().powi(2);
+        let columns = |fill| {
+            let mut p = Particles::new();
+            tank.fill(fill, &mut p, 0.0, 4.0, surface, |_, _| Vec2::zeros());
+            let mut rows = std::collections::BTreeMap::<i64, (usize, f64)>::new();
+            for q in &p.pos {
+                let e = rows.entry((q.x / 0.025).round() as i64).or_default();
+                e.0 += 1;
+                e.1 = e.1.max(q.y);
+            }
+            rows
+        };
+        let matched = columns(ColumnFill::VolumeMatched);
+        let (mut area, mut count, mut worst) = (0.0, 0usize, 0.0f64);
+        let mut worst_stretched = 0.0f64;
+        let (mut count_stretched, stretched) = (0usize, columns(ColumnFill::Stretched));
+        for (&i, &(rows, top)) in &matched {
+            let x = i as f64 * 0.025;
+            // The top row is at the surface.
+            assert!((top - surface(x)).abs() < 1e-12, "column {i}: {top}");
+            area += super::cell_area(&surface, x - 0.0125, x + 0.0125);
+            count += rows;
+            count_stretched += stretched[&i].0;
+            worst = worst.max((count as f64 - area / 0.025f64.powi(2)).abs());
+            worst_stretched =
+                worst_stretched.max((count_stretched as f64 - area / 0.025f64.powi(2)).abs());
+        }
+        assert!(worst <= 0.5 + 1e-9, "{worst}");
+        // Rounding each column drifts by several particles over the crest
+        // (3.6 here).
+        assert!(worst_stretched > 2.0, "{worst_stretched}");
+        // Still water is the lattice itself.
+        let mut a = Particles::new();
+        let mut b = Particles::new();
+        tank.fill(
+            ColumnFill::VolumeMatched,
+            &mut a,
+            0.0,
+            4.0,
+            |_| 0.5,
+            |_, _| Vec2::zeros(),
+        );
+        tank.fill(
+            ColumnFill::Lattice,
+            &mut b,
+            0.0,
+            4.0,
+            |_| 0.5,
+            |_, _| Vec2::zeros(),
+        );
+        assert_eq!(a.pos, b.pos);
     }
 }
