@@ -697,3 +697,37 @@ fn a_spacing_too_fine_for_the_machine_is_refused_before_any_particle_is_built() 
         );
     }
 }
+
+#[test]
+fn volume_matched_columns_hold_the_waves_water_to_one_particle() {
+    // The fluid spans the columns' cells, l0/2 ≤ x ≤ width − l0/2.
+    let (h, big_h, x0, l0, width): (f64, f64, f64, f64, f64) = (0.4, 0.12, 3.0, 0.02, 6.0);
+    for profile in ["first_order", "serre"] {
+        let k = if profile == "serre" {
+            (4.0 * h * h * (h + big_h) / (3.0 * big_h)).sqrt()
+        } else {
+            (4.0 * h.powi(3) / (3.0 * big_h)).sqrt()
+        };
+        // ∫ (h + H sech²((x − x0)/k)) dx in closed form.
+        let (a, b) = (0.5 * l0, width - 0.5 * l0);
+        let area = h * (b - a) + big_h * k * (((b - x0) / k).tanh() - ((a - x0) / k).tanh());
+        let count = |columns: &str| {
+            let (p, _) = with(&[
+                &format!("fluid.initial.columns={columns}"),
+                &format!("fluid.initial.profile={profile}"),
+            ])
+            .build()
+            .unwrap();
+            p.fluid_indices().count() as f64
+        };
+        let exact = area / (l0 * l0);
+        let matched = count("volume_matched");
+        assert!(
+            (matched - exact).abs() <= 0.5 + 1e-6,
+            "{profile}: {matched} for {exact}"
+        );
+        // The lattice's staircase holds less water: about half a row under
+        // the wave.
+        assert!(count("lattice") < exact - 10.0, "{profile}");
+    }
+}
