@@ -517,7 +517,7 @@ impl Scene {
 
     /// The solitary wave and its velocity field, if that is the initial
     /// condition.
-    fn solitary(&self) -> Option<(SolitaryWave, SolitaryVelocity)> {
+    pub fn solitary(&self) -> Option<(SolitaryWave, SolitaryVelocity)> {
         match self.fluid.initial {
             InitialCondition::SolitaryWave {
                 height,

@@ -78,9 +78,12 @@ impl Tank {
     pub fn overrides(self, ratio: f64, spacing: f64) -> anyhow::Result<Vec<String>> {
         let mut ov = overrides(ratio, spacing)?;
         if self == Tank::Long {
-            let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &[], None)?;
-            let (h, g) = (scene.fluid.depth, scene.fluid.gravity);
-            let t = LongTank::at(h, ratio * h, spacing, g);
+            // The tank of the wave this run starts (its height and width).
+            let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &ov, None)?;
+            let (wave, _) = scene
+                .solitary()
+                .context("the long run-up scene starts a solitary wave")?;
+            let t = LongTank::of(&wave, spacing, scene.fluid.gravity);
             ov.extend([
                 format!("fluid.initial.crest_x={}", t.crest_x),
                 format!("domain.width={}", t.width),
@@ -146,9 +149,15 @@ pub struct LongTank {
 }
 
 impl LongTank {
-    /// The tank for depth `h`, height `big_h`, spacing `l0`, gravity `g`.
+    /// The tank for the first-order wave of depth `h` and height `big_h`,
+    /// spacing `l0`, gravity `g`.
     pub fn at(h: f64, big_h: f64, l0: f64, g: f64) -> Self {
-        let wave = SolitaryWave::first_order(h, big_h, 0.0);
+        Self::of(&SolitaryWave::first_order(h, big_h, 0.0), l0, g)
+    }
+
+    /// The tank for `wave` (its crest position aside), spacing `l0`,
+    /// gravity `g`.
+    pub fn of(wave: &SolitaryWave, l0: f64, g: f64) -> Self {
         let crest_x = (wave.tail_distance(TAIL_FRACTION) / l0).ceil() * l0;
         Self {
             crest_x,
@@ -922,6 +931,33 @@ mod tests {
                 assert!((t.end_time - t.crest_x / c - 1.0).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn the_long_tank_follows_the_width_of_the_wave_the_run_starts() {
+        // The page's scene starts the first-order wave.
+        let ov = Tank::Long.overrides(0.49, 0.025).unwrap();
+        let crest = ov
+            .iter()
+            .find_map(|o| o.strip_prefix("fluid.initial.crest_x="))
+            .map(|v| v.parse::<f64>().unwrap())
+            .unwrap();
+        let first = LongTank::at(0.5, 0.245, 0.025, 9.81);
+        assert_eq!(crest, first.crest_x);
+        // Serre's wave is wider by sqrt(1 + H/h), and so is its tank (to a
+        // spacing, both rounded up).
+        let sets = [
+            "fluid.initial.height=0.245",
+            "fluid.initial.profile=\"serre\"",
+        ];
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &sets, None).unwrap();
+        let serre = LongTank::of(&scene.solitary().unwrap().0, 0.025, 9.81);
+        let stretch = serre.crest_x / first.crest_x;
+        assert!(
+            (stretch - 1.49f64.sqrt()).abs() < 0.025 / first.crest_x,
+            "{stretch}"
+        );
     }
 
     #[test]
