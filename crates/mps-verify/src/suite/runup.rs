@@ -935,15 +935,25 @@ mod tests {
 
     #[test]
     fn the_long_tank_follows_the_width_of_the_wave_the_run_starts() {
-        // The page's scene starts the first-order wave.
-        let ov = Tank::Long.overrides(0.49, 0.025).unwrap();
-        let crest = ov
-            .iter()
-            .find_map(|o| o.strip_prefix("fluid.initial.crest_x="))
-            .map(|v| v.parse::<f64>().unwrap())
-            .unwrap();
+        // The page's scene starts the first-order wave: its runs keep the
+        // tanks (and so the scene hashes) of the closed form.
+        for p in [Profile::full(), Profile::quick()] {
+            for &ratio in &p.long_runup_grid {
+                let l0 = p.long_runup_spacing;
+                let t = LongTank::at(0.5, ratio * 0.5, l0, 9.81);
+                let ov = Tank::Long.overrides(ratio, l0).unwrap();
+                assert_eq!(
+                    ov[2..],
+                    [
+                        format!("fluid.initial.crest_x={}", t.crest_x),
+                        format!("domain.width={}", t.width),
+                        format!("numerics.end_time={}", t.end_time),
+                    ],
+                    "{ratio}"
+                );
+            }
+        }
         let first = LongTank::at(0.5, 0.245, 0.025, 9.81);
-        assert_eq!(crest, first.crest_x);
         // Serre's wave is wider by sqrt(1 + H/h), and so is its tank (to a
         // spacing, both rounded up).
         let sets = [
