@@ -102,7 +102,7 @@ impl Tank {
                     let total = (volume.round().max(0.0) as usize).max(placed);
                     let rows = total - placed;
                     placed = total;
-                    (rows, if rows > 0 { top / rows as f64 } else { l0 })
+                    even_rows(top, rows, l0)
                 }
                 _ => fill.rows(top, l0),
             };
@@ -133,6 +133,11 @@ pub enum ColumnFill {
     VolumeMatched,
 }
 
+/// `rows` rows spaced evenly up to `top`: (rows, vertical spacing).
+fn even_rows(top: f64, rows: usize, l0: f64) -> (usize, f64) {
+    (rows, if rows > 0 { top / rows as f64 } else { l0 })
+}
+
 /// ∫ surface(x) dx over [a, b] by Simpson's rule on 8 panels, m².
 fn cell_area(surface: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     const PANELS: usize = 8;
@@ -151,8 +156,7 @@ impl ColumnFill {
         match self {
             ColumnFill::Lattice => ((top / l0 + 1e-9).floor().max(0.0) as usize, l0),
             ColumnFill::Stretched | ColumnFill::VolumeMatched => {
-                let rows = (top / l0).round().max(0.0) as usize;
-                (rows, if rows > 0 { top / rows as f64 } else { l0 })
+                even_rows(top, (top / l0).round().max(0.0) as usize, l0)
             }
         }
     }
@@ -214,11 +218,14 @@ mod tests {
         // above a whole number of rows (26.6 l0): rounding each column puts
         // 27 in every one of them.
         let surface = |x: f64| 0.5 + 0.165 / ((x - 2.0) / 0.9).cosh().powi(2);
-        let columns = |fill| {
+        let fill = |fill, surface: &dyn Fn(f64) -> f64| {
             let mut p = Particles::new();
             tank.fill(fill, &mut p, 0.0, 4.0, surface, |_, _| Vec2::zeros());
+            p
+        };
+        let columns = |f| {
             let mut rows = std::collections::BTreeMap::<i64, (usize, f64)>::new();
-            for q in &p.pos {
+            for q in &fill(f, &surface).pos {
                 let e = rows.entry((q.x / 0.025).round() as i64).or_default();
                 e.0 += 1;
                 e.1 = e.1.max(q.y);
@@ -245,23 +252,9 @@ mod tests {
         // (3.6 here).
         assert!(worst_stretched > 2.0, "{worst_stretched}");
         // Still water is the lattice itself.
-        let mut a = Particles::new();
-        let mut b = Particles::new();
-        tank.fill(
-            ColumnFill::VolumeMatched,
-            &mut a,
-            0.0,
-            4.0,
-            |_| 0.5,
-            |_, _| Vec2::zeros(),
-        );
-        tank.fill(
-            ColumnFill::Lattice,
-            &mut b,
-            0.0,
-            4.0,
-            |_| 0.5,
-            |_, _| Vec2::zeros(),
+        let (a, b) = (
+            fill(ColumnFill::VolumeMatched, &|_| 0.5),
+            fill(ColumnFill::Lattice, &|_| 0.5),
         );
         assert_eq!(a.pos, b.pos);
     }

@@ -13,7 +13,7 @@ use crate::report::{pct, sig, Table};
 use crate::theory;
 use anyhow::Context as _;
 use mps_cases::run::{ProbeRecord, ProbeSummary};
-use mps_cases::scene::InitialCondition;
+use mps_cases::scene::{InitialCondition, SolitaryProfile};
 use mps_cases::solitary::SolitaryWave;
 use mps_cases::Scene;
 use mps_core::{Kind, Simulation, StepRecord};
@@ -167,18 +167,32 @@ pub struct Wave {
     pub x0: f64,
     /// Celerity sqrt(g (h + H)), m/s.
     pub celerity: f64,
+    /// The width of the sech² profile the scene starts.
+    pub profile: SolitaryProfile,
 }
 
 impl Wave {
     /// The wave of a solitary-wave scene.
     pub fn of(scene: &Scene) -> anyhow::Result<Self> {
         let (depth, height, x0, g) = wave_of(scene)?;
+        let profile = scene.solitary().map(|(w, _)| w.profile).unwrap_or_default();
         Ok(Self {
             depth,
             height,
             x0,
             celerity: theory::celerity(g, depth, height),
+            profile,
         })
+    }
+
+    /// The sech² wave with its crest at x0 + c t.
+    pub fn at(&self, t: f64) -> SolitaryWave {
+        SolitaryWave {
+            depth: self.depth,
+            height: self.height,
+            crest_x: self.x0 + self.celerity * t,
+            profile: self.profile,
+        }
     }
 }
 
@@ -352,8 +366,7 @@ fn theory_profile(w: &Wave, t: f64) -> Vec<(f64, f64)> {
     (0..=300)
         .map(|k| {
             let x = 7.5 * k as f64 / 300.0;
-            let wave = SolitaryWave::first_order(w.depth, w.height, w.x0 + w.celerity * t);
-            (x, wave.eta(x))
+            (x, w.at(t).eta(x))
         })
         .collect()
 }
@@ -645,6 +658,7 @@ mod tests {
             height: 0.2,
             x0: 2.0,
             celerity: 2.5,
+            profile: SolitaryProfile::FirstOrder,
         };
         // At t = 0.5 s the crest is at 3.25 m = 7.5 × 130/300.
         let p = theory_profile(&w, 0.5);

@@ -13,7 +13,6 @@ use crate::plot::{self, Axes, LegendPosition, Series};
 use crate::report::{pct, sig, Table};
 use mps_cases::run::ProbeRecord;
 use mps_cases::scene::TAIL_FRACTION;
-use mps_cases::solitary::SolitaryWave;
 use mps_cases::Scene;
 
 /// The gauge probe of `solitary_long.toml`.
@@ -151,8 +150,7 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<LongChannelResult> {
     let specs = plan(&suite.profile);
     let scene = Scene::from_toml_str_with(specs[0].base, &specs[0].overrides, None)?;
     let wave = Wave::of(&scene)?;
-    let wavelength = 2.0
-        * SolitaryWave::first_order(wave.depth, wave.height, wave.x0).tail_distance(TAIL_FRACTION);
+    let wavelength = 2.0 * wave.at(0.0).tail_distance(TAIL_FRACTION);
     let one = |suite: &mut Suite, spec: &RunSpec| -> anyhow::Result<_> {
         let o = suite.run_spec(spec)?;
         Ok(long_run(&o, &wave, wavelength).map_err(|e| e.to_string()))
@@ -379,6 +377,7 @@ mod tests {
                 height: 0.2,
                 x0: 2.75,
                 celerity: 2.5,
+                profile: mps_cases::scene::SolitaryProfile::FirstOrder,
             },
             wavelength: 5.0,
             run: run(members[0]),
