@@ -45,7 +45,7 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::probe::{
     CrestSpec, GaugeSpec, PressureEstimator, PressureSpec, ProfileSpec, RunupSpec, SurfaceMethod,
-    SurgeFrontSpec, WallForceSpec,
+    SurgeFrontSpec, WallForceSpec, WaveFitSpec,
 };
 use crate::solitary::SolitaryWave;
 
@@ -286,6 +286,8 @@ pub enum ProbeSpec {
     Gauge(GaugeSpec),
     /// Horizontal force of the water on a wall.
     WallForce(WallForceSpec),
+    /// Height, position and width of the fitted sech² wave.
+    WaveFit(WaveFitSpec),
 }
 
 impl ProbeSpec {
@@ -299,6 +301,7 @@ impl ProbeSpec {
             ProbeSpec::SurgeFront(s) => &s.name,
             ProbeSpec::Gauge(s) => &s.name,
             ProbeSpec::WallForce(s) => &s.name,
+            ProbeSpec::WaveFit(s) => &s.name,
         }
     }
 
@@ -309,6 +312,7 @@ impl ProbeSpec {
             ProbeSpec::Crest(s) => &s.times,
             ProbeSpec::Profile(s) => &s.times,
             ProbeSpec::SurgeFront(s) => &s.times,
+            ProbeSpec::WaveFit(s) => &s.times,
             ProbeSpec::Runup(_)
             | ProbeSpec::Pressure(_)
             | ProbeSpec::Gauge(_)

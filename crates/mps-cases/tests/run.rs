@@ -63,6 +63,11 @@ kind = "wall_force"
 name = "force"
 wall = "right"
 
+[[probes]]
+kind = "wave_fit"
+name = "fit"
+times = [0.0, 0.03]
+
 [output]
 sample_interval = 0.02
 snapshot_interval = 0.03
@@ -215,6 +220,40 @@ fn a_run_writes_series_snapshots_and_summary() {
     let ratio = probes[6]["max_over_hydrostatic"].as_f64().unwrap();
     let max = probes[6]["max_n_per_m"].as_f64().unwrap();
     assert!((ratio - max / hydrostatic).abs() < 1e-12);
+    // The lattice's staircase starts the wave low (method §6): its fitted
+    // height is below H = 0.2 m, by less than a spacing.
+    assert_eq!(probes[7]["kind"], "wave_fit");
+    let fit = &probes[7]["at"][0];
+    assert_eq!(fit["time"], 0.0);
+    let a = fit["height"].as_f64().unwrap();
+    assert!(a < 0.2 && a > 0.2 - 0.05, "{fit}");
+}
+
+#[test]
+fn the_wave_fit_reads_the_initial_wave_of_stretched_columns() {
+    // Columns stretched to h + η(x) put the top row on the wave, so the fit
+    // at t = 0 recovers H = 0.2 m, x0 = 1.5 m and the first-order width
+    // k = sqrt(4 h³ / (3 H)) = 0.4243 m from the interpolated surface.
+    let dir = tempfile::tempdir().unwrap();
+    let s = scene(&["fluid.initial.columns=\"stretched\""]);
+    let out = run(
+        &s,
+        RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            max_steps: Some(1),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let Some(ProbeRecord::WaveFit { samples, .. }) = out.probe("fit") else {
+        panic!("no wave fit");
+    };
+    let f = samples[0];
+    assert_eq!(f.time, 0.0);
+    let k = (4.0f64 * 0.027 / 0.6).sqrt();
+    assert!((f.height / 0.2 - 1.0).abs() < 0.02, "{f:?}");
+    assert!((f.x - 1.5).abs() < 0.1 * 0.05, "{f:?}");
+    assert!((f.width / k - 1.0).abs() < 0.03, "{f:?}");
 }
 
 #[test]
@@ -285,7 +324,7 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
     let names: Vec<&str> = observed.probes.iter().map(|p| p.name()).collect();
     assert_eq!(
         names,
-        ["crest", "profile", "runup", "bed", "front", "gauges", "force"]
+        ["crest", "profile", "runup", "bed", "front", "gauges", "force", "fit"]
     );
     for record in &observed.probes {
         let name = record.name();
@@ -336,6 +375,16 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
                 assert!(samples.iter().all(|f| f.smoothed == f.force));
                 // The last row is the last step's state, as the observer saw it.
                 assert_eq!(samples.last().map(|f| f.force), force.last().copied());
+            }
+            ProbeRecord::WaveFit { samples, .. } => {
+                let typed: Vec<Vec<f64>> = samples
+                    .iter()
+                    .map(|w| vec![w.time, w.x, w.height, w.width, w.rms])
+                    .collect();
+                assert_eq!(
+                    csv(&["time_s", "x0_m", "height_m", "width_m", "rms_residual_m"]),
+                    typed
+                );
             }
             ProbeRecord::Profile { profiles, .. } => {
                 let times: Vec<f64> = profiles.iter().map(|p| p.time).collect();

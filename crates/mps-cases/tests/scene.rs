@@ -408,6 +408,9 @@ fn probe_settings_are_checked() {
         r#"{kind="wall_force", name="w", wall="left", smoothing=-0.1}"#,
     ));
     assert_eq!(key, "probes[0].smoothing");
+    let (key, msg) = invalid(&probe(r#"{kind="wave_fit", name="w", reach=0.5}"#));
+    assert_eq!(key, "probes[0].reach");
+    assert!(msg.contains("0.5") && msg.contains("at least 1"), "{msg}");
     let (key, _) = invalid(&probe(r#"{kind="gauge", name="g", x=[]}"#));
     assert_eq!(key, "probes[0].x");
     // A gauge must stand in the water, between the walls' inner faces.
@@ -415,7 +418,7 @@ fn probe_settings_are_checked() {
     assert_eq!(key, "probes[0].x");
     assert!(msg.contains("6 m"), "{msg}");
     let s = probe(
-        r#"{kind="pressure", name="p", point=[1.0, 0.0], average=[0.2, 0.4]}, {kind="runup", name="r", wall="right"}, {kind="profile", name="q", times=[0.5]}, {kind="gauge", name="g", x=[0.01, 5.99]}"#,
+        r#"{kind="pressure", name="p", point=[1.0, 0.0], average=[0.2, 0.4]}, {kind="runup", name="r", wall="right"}, {kind="profile", name="q", times=[0.5]}, {kind="gauge", name="g", x=[0.01, 5.99]}, {kind="wave_fit", name="w"}"#,
     );
     assert_eq!(s.validate().unwrap(), vec![]);
 }

@@ -390,6 +390,14 @@ fn print_summary(s: &Summary, dir: &std::path::Path) {
                     println!("  {name}: t = {:.4} s  front x = {:.4} m", f.time, f.x);
                 }
             }
+            ProbeSummary::WaveFit { name, at, last } => {
+                for w in at.iter().chain(last) {
+                    println!(
+                        "  {name}: t = {:.4} s  sech² fit x0 = {:.4} m  A = {:.4} m  k = {:.4} m  rms residual {:.2e} m",
+                        w.time, w.x, w.height, w.width, w.rms
+                    );
+                }
+            }
             ProbeSummary::Gauge { name, gauges } => {
                 for g in gauges {
                     println!(

@@ -6,7 +6,8 @@
 //! ([`ProbeSummary`]) and to its typed series in memory ([`ProbeRecord`]).
 //! The observables themselves are pure functions of the particle state
 //! ([`main_body`], [`surface_profile`], [`crest_fit`], [`runup`],
-//! [`pressure_at`], [`surge_front`], [`global`], [`wall_force`]).
+//! [`pressure_at`], [`surge_front`], [`global`], [`wall_force`],
+//! [`sech2_fit`]).
 //!
 //! Elevations are measured above a still-water level passed in (the
 //! lattice level of the scene, [`crate::Scene::still_level`]); positions are
@@ -26,6 +27,7 @@ mod surface;
 mod surge_front;
 mod tracker;
 mod wall_force;
+mod wave_fit;
 
 use std::path::Path;
 
@@ -49,6 +51,7 @@ pub use runup::{runup, RunupSample, RunupSpec};
 pub use surface::{FluidFraction, SurfaceMethod, FRACTION_RADIUS, WET_FRACTION};
 pub use surge_front::{surge_front, FrontAt, SurgeFrontSpec};
 pub use wall_force::{hydrostatic_force, wall_force, WallForceSample, WallForceSpec};
+pub use wave_fit::{sech2_fit, WaveFit, WaveFitAt, WaveFitSpec};
 
 /// One probe of a run (see the [module docs](self)). The runner calls, in
 /// this order: [`sample`](Self::sample) and [`start`](Self::start) at t = 0;
@@ -115,6 +118,7 @@ pub fn build(
         ProbeSpec::Pressure(s) => Box::new(pressure::PressureProbe::new(s, ctx, out)?),
         ProbeSpec::SurgeFront(s) => Box::new(surge_front::probe(s, ctx, out)?),
         ProbeSpec::WallForce(s) => Box::new(wall_force::WallForceProbe::new(s, ctx, out)?),
+        ProbeSpec::WaveFit(s) => Box::new(wave_fit::probe(s, ctx, out)?),
     })
 }
 
@@ -129,6 +133,7 @@ impl ProbeSpec {
             ProbeSpec::Profile(s) => s.check(at),
             ProbeSpec::Gauge(s) => s.check(at),
             ProbeSpec::Pressure(s) => s.check(at),
+            ProbeSpec::WaveFit(s) => s.check(at),
         }
     }
 }
@@ -438,6 +443,15 @@ pub enum ProbeSummary {
         /// Force at the end of the run, N/m.
         last: Option<f64>,
     },
+    /// Solitary-wave fit.
+    WaveFit {
+        /// Probe name.
+        name: String,
+        /// Fit at the listed times reached.
+        at: Vec<WaveFitAt>,
+        /// Fit at the end of the run.
+        last: Option<WaveFitAt>,
+    },
 }
 
 /// The series a probe recorded, typed: the rows of its CSV file(s).
@@ -496,6 +510,13 @@ pub enum ProbeRecord {
         /// The rows of `NAME.csv`.
         samples: Vec<WallForceSample>,
     },
+    /// Solitary-wave fit: the fitted wave at every sampled row.
+    WaveFit {
+        /// Probe name.
+        name: String,
+        /// The rows of `NAME.csv`.
+        samples: Vec<WaveFitAt>,
+    },
 }
 
 impl ProbeRecord {
@@ -508,7 +529,7 @@ impl ProbeRecord {
             | ProbeRecord::Pressure { name, .. }
             | ProbeRecord::SurgeFront { name, .. }
             | ProbeRecord::Gauge { name, .. } => name,
-            ProbeRecord::WallForce { name, .. } => name,
+            ProbeRecord::WallForce { name, .. } | ProbeRecord::WaveFit { name, .. } => name,
         }
     }
 }
