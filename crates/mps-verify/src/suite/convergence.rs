@@ -143,7 +143,9 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         let o = suite.run_spec(&runup_spec)?;
         values[0].push(runup::max_runup(&o).ok());
         let c = suite.run_spec(&channel_spec)?;
-        let crest = solitary::crest_track(&c)
+        // The sech² fit of the whole wave (docs/method.md §8.5): the crest
+        // probe's top columns carry the surface's noise.
+        let crest = solitary::crest_track_of(&c, solitary::FIT)
             .ok()
             .and_then(|t| t.into_iter().find(|(t, ..)| (*t - 1.0).abs() < 1e-9));
         values[1].push(crest.map(|c| c.1));
@@ -160,8 +162,8 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
     let finest_channel = finest_channel.context("no convergence spacing")?;
     let names = [
         format!("run-up R/h at H/h = {STUDY_RATIO}"),
-        "crest x at t = 1 s (m)".to_string(),
-        "crest height at t = 1 s (m)".to_string(),
+        "fitted crest x0 at t = 1 s (m)".to_string(),
+        "fitted height A at t = 1 s (m)".to_string(),
     ];
     let quantities = names
         .into_iter()
@@ -229,7 +231,8 @@ pub fn render(
     let mut page = String::from("# Convergence\n\n");
     page.push_str(&format!(
         "**Compared:** the same observables at spacings {} m (ratio {}): the maximum run-up at H/h = {STUDY_RATIO} \
-         (laboratory R/h = {}) and the crest of the channel wave at t = 1 s (theory: x = {} m, height {} m). \
+         (laboratory R/h = {}) and the channel wave at t = 1 s, as the position x0 and height A of the sech² wave fitted to its \
+         surface (docs/method.md §8.5; theory: x0 = {} m, A = {} m). \
          Observed order p = ln((f1 − f2)/(f2 − f3)) / ln r; Richardson estimate f3 + (f3 − f2)/(r^p − 1); \
          GCI of the finest grid with Fs = 1.25 (Roache 1998; Celik et al. 2008; docs/method.md §9). Settings as in the run-up and channel pages. \
          A single run is uncertain by its round-off spread (run-up page: R/h from three PPE solver variants); {}\n\n",

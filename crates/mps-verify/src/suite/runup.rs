@@ -49,6 +49,41 @@ pub enum Tank {
     Long,
 }
 
+/// The scheme of a run-up sweep (docs/method.md §3.8, §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// The solver's default, the paper's approximate projection.
+    Default,
+    /// The consistent scheme of the scheme page, with its initial state.
+    Consistent,
+}
+
+impl Scheme {
+    /// The scene overrides of the scheme.
+    pub fn overrides(self) -> Vec<String> {
+        match self {
+            Scheme::Default => vec![],
+            Scheme::Consistent => super::scheme::consistent(),
+        }
+    }
+
+    /// Run-label infix.
+    fn tag(self) -> &'static str {
+        match self {
+            Scheme::Default => "",
+            Scheme::Consistent => "_consistent",
+        }
+    }
+
+    /// What the page calls it.
+    pub fn title(self) -> &'static str {
+        match self {
+            Scheme::Default => "paper's scheme (the default)",
+            Scheme::Consistent => "consistent scheme",
+        }
+    }
+}
+
 impl Tank {
     /// Scene text.
     fn scene(self) -> &'static str {
@@ -74,9 +109,16 @@ impl Tank {
         }
     }
 
-    /// Overrides of a run at H/h = `ratio` and spacing `spacing`.
-    pub fn overrides(self, ratio: f64, spacing: f64) -> anyhow::Result<Vec<String>> {
+    /// Overrides of a run of `scheme` at H/h = `ratio` and spacing
+    /// `spacing`.
+    pub fn overrides(
+        self,
+        ratio: f64,
+        spacing: f64,
+        scheme: Scheme,
+    ) -> anyhow::Result<Vec<String>> {
         let mut ov = overrides(ratio, spacing)?;
+        ov.extend(scheme.overrides());
         if self == Tank::Long {
             // The tank of the wave this run starts (its height and width).
             let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &ov, None)?;
@@ -93,17 +135,22 @@ impl Tank {
         Ok(ov)
     }
 
-    /// Run label at H/h = `ratio`.
-    fn label(self, ratio: f64) -> String {
-        format!("{}_{:03}", self.tag(), (ratio * 100.0).round() as i64)
+    /// Run label of `scheme` at H/h = `ratio`.
+    fn label(self, ratio: f64, scheme: Scheme) -> String {
+        format!(
+            "{}{}_{:03}",
+            self.tag(),
+            scheme.tag(),
+            (ratio * 100.0).round() as i64
+        )
     }
 
-    /// The run at H/h = `ratio` and spacing `spacing`.
-    fn spec(self, ratio: f64, spacing: f64) -> anyhow::Result<RunSpec> {
+    /// The run of `scheme` at H/h = `ratio` and spacing `spacing`.
+    fn spec(self, ratio: f64, spacing: f64, scheme: Scheme) -> anyhow::Result<RunSpec> {
         Ok(RunSpec::new(
-            self.label(ratio),
+            self.label(ratio, scheme),
             self.scene(),
-            self.overrides(ratio, spacing)?,
+            self.overrides(ratio, spacing, scheme)?,
         ))
     }
 }
@@ -111,7 +158,7 @@ impl Tank {
 /// The 3 m tank's run at H/h = `ratio` and `spacing` with the solver
 /// variant (`tag`, `set`) of [`SOLVER_VARIANTS`].
 fn ensemble_spec(ratio: f64, spacing: f64, tag: &str, set: &str) -> anyhow::Result<RunSpec> {
-    let mut spec = Tank::Paper.spec(ratio, spacing)?;
+    let mut spec = Tank::Paper.spec(ratio, spacing, Scheme::Default)?;
     spec.label = format!("{}_{tag}", spec.label);
     spec.overrides.push(set.to_string());
     Ok(spec)
@@ -120,12 +167,9 @@ fn ensemble_spec(ratio: f64, spacing: f64, tag: &str, set: &str) -> anyhow::Resu
 /// The page's runs: both sweeps, then the ensemble.
 pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
     let mut specs = Vec::new();
-    for (tank, grid, spacing) in [
-        (Tank::Paper, &p.runup_grid, p.runup_spacing),
-        (Tank::Long, &p.long_runup_grid, p.long_runup_spacing),
-    ] {
+    for (tank, grid, spacing, scheme) in sweeps(p) {
         for &ratio in grid {
-            specs.push(tank.spec(ratio, spacing)?);
+            specs.push(tank.spec(ratio, spacing, scheme)?);
         }
     }
     for &ratio in &p.runup_ensemble_grid {
@@ -134,6 +178,25 @@ pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
         }
     }
     Ok(specs)
+}
+
+/// The page's sweeps: (tank, H/h grid, spacing, scheme).
+fn sweeps(p: &Profile) -> [(Tank, &[f64], f64, Scheme); 3] {
+    [
+        (Tank::Paper, &p.runup_grid, p.runup_spacing, Scheme::Default),
+        (
+            Tank::Long,
+            &p.long_runup_grid,
+            p.long_runup_spacing,
+            Scheme::Default,
+        ),
+        (
+            Tank::Long,
+            &p.long_runup_grid,
+            p.long_runup_spacing,
+            Scheme::Consistent,
+        ),
+    ]
 }
 
 /// The long tank at one wave height (docs/method.md §7.5).
@@ -176,6 +239,8 @@ pub struct RunupResult {
     pub paper: Sweep,
     /// The long tank's sweep.
     pub long: Sweep,
+    /// The long tank's sweep with the consistent scheme.
+    pub consistent: Sweep,
     /// The round-off ensemble (3 m tank).
     pub ensemble: Ensemble,
 }
@@ -185,6 +250,8 @@ pub struct RunupResult {
 pub struct Sweep {
     /// Which tank.
     pub tank: Tank,
+    /// Which scheme.
+    pub scheme: Scheme,
     /// Particle spacing, m.
     pub spacing: f64,
     /// (H/h, R/h) of every completed run, interpolated surface ([`PROBE`]).
@@ -202,6 +269,17 @@ pub struct Sweep {
     pub lab: Result<LabComparison, String>,
     /// The same with the particle-top readings.
     pub lab_particle: Result<LabComparison, String>,
+}
+
+impl Sweep {
+    /// What the page calls the sweep: its tank, and its scheme when not the
+    /// default.
+    pub fn title(&self) -> String {
+        match self.scheme {
+            Scheme::Default => self.tank.title().to_string(),
+            Scheme::Consistent => format!("{}, {}", self.tank.title(), self.scheme.title()),
+        }
+    }
 }
 
 /// The model interpolated to the laboratory H/h and its errors.
@@ -385,14 +463,17 @@ fn lab_comparison(
     })
 }
 
-/// Runs one tank's sweep over `ratios` at `spacing`.
-fn sweep(suite: &mut Suite, tank: Tank, ratios: &[f64], spacing: f64) -> anyhow::Result<Sweep> {
+/// Runs one tank's sweep of `scheme` over `ratios` at `spacing`.
+fn sweep(
+    suite: &mut Suite,
+    (tank, ratios, spacing, scheme): (Tank, &[f64], f64, Scheme),
+) -> anyhow::Result<Sweep> {
     let data = RunupData::embedded();
     let (mut grid, mut grid_particle, mut failures) = (Vec::new(), Vec::new(), Vec::new());
     let mut forces = Vec::new();
     let mut wall_s = 0.0;
     for &ratio in ratios {
-        let o = suite.run_spec(&tank.spec(ratio, spacing)?)?;
+        let o = suite.run_spec(&tank.spec(ratio, spacing, scheme)?)?;
         wall_s += o.wall_s;
         match (max_runup(&o), max_runup_of(&o, PROBE_PARTICLE)) {
             (Ok(r), Ok(rp)) => {
@@ -408,6 +489,7 @@ fn sweep(suite: &mut Suite, tank: Tank, ratios: &[f64], spacing: f64) -> anyhow:
     let range = compared_range(ratios);
     Ok(Sweep {
         tank,
+        scheme,
         spacing,
         lab: lab_comparison(&grid, &data, range)?,
         lab_particle: lab_comparison(&grid_particle, &data, range)?,
@@ -422,13 +504,16 @@ fn sweep(suite: &mut Suite, tank: Tank, ratios: &[f64], spacing: f64) -> anyhow:
 /// Runs both sweeps and the ensemble.
 pub fn compute(suite: &mut Suite) -> anyhow::Result<RunupResult> {
     let p = suite.profile.clone();
-    let paper = sweep(suite, Tank::Paper, &p.runup_grid, p.runup_spacing)?;
-    let long = sweep(suite, Tank::Long, &p.long_runup_grid, p.long_runup_spacing)?;
+    let [paper, long, consistent] = sweeps(&p);
+    let paper = sweep(suite, paper)?;
+    let long = sweep(suite, long)?;
+    let consistent = sweep(suite, consistent)?;
     let ensemble = ensemble(suite, &paper)?;
     Ok(RunupResult {
         depth: depth()?,
         paper,
         long,
+        consistent,
         ensemble,
     })
 }
@@ -495,11 +580,11 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
     let data = RunupData::embedded();
     let mut page = intro(r, &data);
     let mut lines = Vec::new();
-    for s in [&r.long, &r.paper] {
+    for s in [&r.long, &r.consistent, &r.paper] {
         if !s.failures.is_empty() {
             page.push_str(&format!(
                 "**Runs that stopped ({}):** {}\n\n",
-                s.tank.title(),
+                s.title(),
                 s.failures.join("; ")
             ));
         }
@@ -507,8 +592,12 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
     page.push_str("## Model runs\n\n");
     page.push_str(&runs_table(r));
     page.push_str("\n## Against the laboratory points\n\n");
-    for (s, key) in [(&r.long, "runup"), (&r.paper, "runup.paper_tank")] {
-        page.push_str(&format!("### {}\n\n", s.tank.title()));
+    for (s, key) in [
+        (&r.long, "runup"),
+        (&r.consistent, "runup.consistent"),
+        (&r.paper, "runup.paper_tank"),
+    ] {
+        page.push_str(&format!("### {}\n\n", s.title()));
         match &s.lab {
             Ok(c) => {
                 page.push_str(&lab_section(c));
@@ -517,7 +606,7 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
                 h.num(&format!("{key}.bias_h"), c.bias, 3);
                 lines.push(format!(
                     "Run-up RMSE, {}: {} h ({} relative) over {} laboratory points (H/h {}–{}), mean bias {:+.3} h; paper: 3.7 % (MPS), 1 % (SPH); data scatter floor {SCATTER_FLOOR} h.",
-                    s.tank.title(),
+                    s.title(),
                     sig(c.rmse, 3),
                     pct(c.relative_rmse, 1).trim_start_matches('+'),
                     c.points.len(),
@@ -528,12 +617,15 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
             }
             Err(e) => {
                 page.push_str(&format!("No RMSE: {e}\n\n"));
-                lines.push(format!("No run-up RMSE, {}: {e}", s.tank.title()));
+                lines.push(format!("No run-up RMSE, {}: {e}", s.title()));
             }
         }
     }
     for (x, rh) in &r.long.grid {
         h.num(&format!("runup.r_over_h_at_{x:.2}"), *rh, 3);
+    }
+    for (x, rh) in &r.consistent.grid {
+        h.num(&format!("runup.consistent.r_over_h_at_{x:.2}"), *rh, 3);
     }
     for (x, rh) in &r.paper.grid {
         h.num(&format!("runup.paper_tank.r_over_h_at_{x:.2}"), *rh, 3);
@@ -560,15 +652,21 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
         &[
             Series::points("laboratory (Chan & Street 1970, Fig. 11)", lab),
             Series::line_and_points("MPS, long tank", r.long.grid.clone()),
+            Series::line_and_points(
+                "MPS, long tank, consistent scheme",
+                r.consistent.grid.clone(),
+            ),
             Series::line_and_points("MPS, 3 m tank", r.paper.grid.clone()),
         ],
         Axes::linear().with_legend(LegendPosition::UpperLeft),
     )?;
     page.push_str("![R/h against H/h](runup.png)\n\n");
     page.push_str(&format!(
-        "Wall time of the sweeps here: long tank {} s ({} runs), 3 m tank {} s ({} runs).\n",
+        "Wall time of the sweeps here: long tank {} s ({} runs), long tank with the consistent scheme {} s ({} runs), 3 m tank {} s ({} runs).\n",
         sig(r.long.wall_s, 3),
         r.long.grid.len() + r.long.failures.len(),
+        sig(r.consistent.wall_s, 3),
+        r.consistent.grid.len() + r.consistent.failures.len(),
         sig(r.paper.wall_s, 3),
         r.paper.grid.len() + r.paper.failures.len()
     ));
@@ -595,8 +693,10 @@ fn intro(r: &RunupResult, data: &RunupData) -> String {
          x0 = d, the distance at which η falls to 1 % of H (d = acosh(10)/k, k = sqrt(3H/(4h³)), rounded up to a spacing), the right wall is d beyond it, \
          and the run ends 1 s after the crest's nominal arrival; spacing {} m (h/l0 = {}). The paper's 3 m tank (docs/method.md §7.3, crest at x0 = 1.0 m) \
          is shorter than the wave, which is truncated at both walls; it is kept as the reproduction of the paper; spacing {} m (h/l0 = {}).\n\n\
-         **Settings (both):** h = {} m, inviscid, paper's initial velocity, quartic spline r_e = 3.1 l0, the number-density PPE source \
-         (docs/method.md §3.3), Courant 0.1.\n\n",
+         **Settings:** h = {} m, inviscid, paper's initial velocity, quartic spline r_e = 3.1 l0, the number-density PPE source \
+         (docs/method.md §3.3), Courant 0.1. **The consistent scheme** (the scheme page, docs/method.md §3.8, §4, §6) runs the long tank \
+         again with the exact projection, its shifting and its initial state: Serre's wave, whose width is sqrt(1 + H/h) times the first-order one, \
+         so its tank is as much longer (d from Serre's k), with the divergence-free velocity, on stretched columns.\n\n",
         data.source.join(" "),
         RANGE.0,
         RANGE.1,
@@ -609,7 +709,7 @@ fn intro(r: &RunupResult, data: &RunupData) -> String {
     page
 }
 
-/// R/h of every run of both tanks (interpolated surface).
+/// R/h of every run of every sweep (interpolated surface).
 fn runs_table(r: &RunupResult) -> String {
     let mut ratios: Vec<f64> = r
         .long
@@ -625,9 +725,19 @@ fn runs_table(r: &RunupResult) -> String {
             .find(|g| (g.0 - x).abs() < 1e-9)
             .map_or("—".to_string(), |g| sig(g.1, 3))
     };
-    let mut t = Table::new(&["H/h", "R/h long tank", "R/h 3 m tank"]);
+    let mut t = Table::new(&[
+        "H/h",
+        "R/h long tank",
+        "R/h long tank, consistent scheme",
+        "R/h 3 m tank",
+    ]);
     for x in ratios {
-        t.row(&[sig(x, 2), at(&r.long.grid, x), at(&r.paper.grid, x)]);
+        t.row(&[
+            sig(x, 2),
+            at(&r.long.grid, x),
+            at(&r.consistent.grid, x),
+            at(&r.paper.grid, x),
+        ]);
     }
     t.render()
 }
@@ -852,6 +962,7 @@ mod tests {
     fn round_off_spread_is_found_by_ratio() {
         let sweep = |tank| Sweep {
             tank,
+            scheme: Scheme::Default,
             spacing: 0.05,
             grid: vec![],
             grid_particle: vec![],
@@ -869,6 +980,7 @@ mod tests {
             depth: 0.5,
             paper: sweep(Tank::Paper),
             long: sweep(Tank::Long),
+            consistent: sweep(Tank::Long),
             ensemble: Ensemble {
                 ratios: vec![0.33, 0.41],
                 members: members.clone(),
@@ -941,7 +1053,7 @@ mod tests {
             for &ratio in &p.long_runup_grid {
                 let l0 = p.long_runup_spacing;
                 let t = LongTank::at(0.5, ratio * 0.5, l0, 9.81);
-                let ov = Tank::Long.overrides(ratio, l0).unwrap();
+                let ov = Tank::Long.overrides(ratio, l0, Scheme::Default).unwrap();
                 assert_eq!(
                     ov[2..],
                     [
@@ -972,10 +1084,19 @@ mod tests {
 
     #[test]
     fn the_long_tank_scene_validates_without_warnings_at_every_height() {
-        for ratio in [0.29, 0.45, 0.61] {
-            let ov = Tank::Long.overrides(ratio, 0.025).unwrap();
+        // Both schemes: the consistent one starts Serre's wider wave, and
+        // its tank is sized for it.
+        for (ratio, scheme) in [0.29, 0.45, 0.61]
+            .into_iter()
+            .flat_map(|r| [(r, Scheme::Default), (r, Scheme::Consistent)])
+        {
+            let ov = Tank::Long.overrides(ratio, 0.025, scheme).unwrap();
             let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &ov, None).unwrap();
-            assert_eq!(scene.validate().unwrap(), vec![], "H/h = {ratio}");
+            assert_eq!(
+                scene.validate().unwrap(),
+                vec![],
+                "H/h = {ratio}, {scheme:?}"
+            );
         }
     }
 

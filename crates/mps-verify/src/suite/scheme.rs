@@ -22,7 +22,7 @@ const EXACT: [&str; 3] = [
 
 /// The ingredients the consistent scheme adds to the exact projection:
 /// (name, override). Taking one out is a row of the ablation.
-pub const INGREDIENTS: [(&str, &str); 4] = [
+pub const INGREDIENTS: [(&str, &str); 5] = [
     (
         "advective shifting (§3.8)",
         "numerics.shifting={kind=\"advective\"}",
@@ -36,16 +36,32 @@ pub const INGREDIENTS: [(&str, &str); 4] = [
         "fluid.initial.columns=\"stretched\"",
     ),
     (
-        "mass-consistent velocity (§6)",
-        "fluid.initial.velocity=\"mass_consistent\"",
+        "Serre's wave profile (§6)",
+        "fluid.initial.profile=\"serre\"",
+    ),
+    (
+        "divergence-free velocity (§6)",
+        "fluid.initial.velocity=\"divergence_free\"",
     ),
 ];
+
+/// The scheme study's channel: `solitary_channel.toml` lengthened to 11 m
+/// with the crest at 3.3 m, so that Serre's wave, wider by sqrt(1 + H/h),
+/// lies inside to 1 % of H at t = 0 and its front tail stays clear of the
+/// right wall up to t = 1 s (docs/method.md §7.7).
+const LONG_CHANNEL: [&str; 2] = ["domain.width=11", "fluid.initial.crest_x=3.3"];
+
+/// The consistent scheme's overrides: the exact projection with every one
+/// of [`INGREDIENTS`].
+pub fn consistent() -> Vec<String> {
+    let mut ov: Vec<String> = EXACT.iter().map(|s| s.to_string()).collect();
+    ov.extend(INGREDIENTS.iter().map(|(_, o)| o.to_string()));
+    ov
+}
 
 /// The schemes compared: (tag, title, overrides).
 pub fn schemes() -> Vec<(&'static str, &'static str, Vec<String>)> {
     let exact: Vec<String> = EXACT.iter().map(|s| s.to_string()).collect();
-    let mut consistent = exact.clone();
-    consistent.extend(INGREDIENTS.iter().map(|(_, o)| o.to_string()));
     vec![
         (
             "paper",
@@ -55,8 +71,8 @@ pub fn schemes() -> Vec<(&'static str, &'static str, Vec<String>)> {
         ("exact", "exact projection, mixed source γ = 0.2", exact),
         (
             "consistent",
-            "exact projection with all four ingredients",
-            consistent,
+            "exact projection with every ingredient",
+            consistent(),
         ),
     ]
 }
@@ -71,12 +87,13 @@ fn still_overrides(overrides: &[String]) -> Vec<&str> {
         .collect()
 }
 
-/// The channel figures of one run.
+/// The channel figures of one run, from the sech² fit of the whole wave
+/// (docs/method.md §8.5): the crest probe reads the surface's column noise.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChannelFigures {
-    /// Fitted celerity / theory − 1 (over the crest track of 0.2–1 s).
+    /// Celerity of the fit's x0 over 0.2–1 s / theory − 1.
     pub celerity_error: f64,
-    /// Crest height at t = 1 s / H − 1.
+    /// The fit's height A at t = 1 s / H − 1.
     pub height_error: f64,
     /// Wall time per particle-step, µs.
     pub cost_us: f64,
@@ -110,13 +127,12 @@ pub struct SchemeResult {
 
 /// Channel figures of a completed run.
 fn channel_figures(o: &Outcome, scene: &Scene) -> Option<ChannelFigures> {
-    let (_, height_error) = solitary::crest_errors(o, scene).ok()?;
+    let fit = solitary::FitFigures::of(o, scene).ok()?;
     let c = solitary::Wave::of(scene).ok()?.celerity;
-    let fitted = solitary::fitted_celerity(o).ok()?;
     let steps = o.particle_steps()?;
     Some(ChannelFigures {
-        celerity_error: fitted / c - 1.0,
-        height_error,
+        celerity_error: fit.celerity / c - 1.0,
+        height_error: fit.height_error,
         cost_us: o.wall_s / steps * 1e6,
     })
 }
@@ -127,6 +143,7 @@ fn channel_spec(label: String, per_depth: f64, overrides: &[String]) -> RunSpec 
         format!("numerics.particle_spacing={}", 0.5 / per_depth),
         "output.snapshot_interval=0".to_string(),
     ];
+    ov.extend(LONG_CHANNEL.iter().map(|s| s.to_string()));
     ov.extend(overrides.iter().cloned());
     RunSpec::new(label, scenes::CHANNEL, ov)
 }
@@ -264,18 +281,23 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
     let mut page = format!(
         "# The consistent scheme ({} profile)\n\n\
          Three schemes (docs/method.md §3.8, §4, §6) at h/l0 = {}, {}, {}: the paper's approximate \
-         projection, the exact projection, and the exact projection with four ingredients: \
-         advective particle shifting (A = 0.25), a projection of the initial velocity, stretched \
-         initial columns and the mass-consistent initial velocity. The solver's default is still the \
-         paper's scheme; this page is the evidence for choosing a new one.\n\n\
+         projection, the exact projection, and the exact projection with five ingredients: \
+         advective particle shifting (A = {}), a projection of the initial velocity, and an initial \
+         state that is the solitary wave: stretched columns, Serre's sech² profile and its \
+         divergence-free velocity. The solver's default is still the paper's scheme; this page is \
+         the evidence for choosing a new one.\n\n\
          Still water: `still_water.toml` for {} s (the exact and paper schemes at the two coarser \
-         spacings only). Channel: `solitary_channel.toml`, H/h = 0.4, inviscid, 1 s; celerity \
-         fitted to the crest track over {:?} s against sqrt(g (h + H)), crest height at t = 1 s \
-         against H.\n\n",
+         spacings only). Channel: `solitary_channel.toml` lengthened to 11 m with the crest at \
+         x0 = 3.3 m, so that Serre's wider wave is whole (every scheme runs it), H/h = 0.4, \
+         inviscid, 1 s. The wave is \
+         read by the least-squares sech² fit of the whole surface (docs/method.md §8.5), not by \
+         the crest probe, which carries the surface's column noise: its x0's celerity over {:?} s \
+         against sqrt(g (h + H)), and its height A at t = 1 s against H.\n\n",
         suite.profile.name,
         sig(n[0], 3),
         sig(n[1], 3),
         sig(n[2], 3),
+        sig(mps_core::Shifting::advective().parameters().map_or(0.0, |p| p.0), 2),
         r.still_end,
         solitary::FIT_WINDOW,
     );
@@ -307,7 +329,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
         "scheme",
         "h/l0",
         "celerity error",
-        "crest height error, t = 1 s",
+        "height error A / H − 1, t = 1 s",
         "µs per particle-step",
     ]);
     for s in &r.schemes {
@@ -347,14 +369,14 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
                     .collect(),
             ),
             (
-                "channel celerity / theory",
+                "channel celerity (fitted x0) / theory",
                 s.channel
                     .iter()
                     .map(|f| f.map(|f| 1.0 + f.celerity_error))
                     .collect(),
             ),
             (
-                "crest height at t = 1 s / H",
+                "fitted height A at t = 1 s / H",
                 s.channel
                     .iter()
                     .map(|f| f.map(|f| 1.0 + f.height_error))
@@ -398,7 +420,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
     let mut t = Table::new(&[
         "taken out or changed",
         "celerity error",
-        "crest height error, t = 1 s",
+        "height error A / H − 1, t = 1 s",
         "µs per particle-step",
     ]);
     let all = r.schemes[2].channel[1];

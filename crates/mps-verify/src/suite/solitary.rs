@@ -35,8 +35,11 @@ pub fn wave_of(scene: &Scene) -> anyhow::Result<(f64, f64, f64, f64)> {
 pub const CREST: &str = "crest";
 /// The former single-particle reading on the same runs.
 pub const CREST_PARTICLE: &str = "crest_particle";
+/// The sech² fit of the whole wave on the same runs (docs/method.md §8.5).
+pub const FIT: &str = "wave_fit";
 
-/// Crest (time, x, height) at the listed times of the crest probe `probe`.
+/// Crest (time, x, height) at the listed times of the crest or wave-fit
+/// probe `probe` (for a fit: x0 and A).
 pub fn crest_track_of(o: &Outcome, probe: &str) -> anyhow::Result<Vec<(f64, f64, f64)>> {
     o.completed()?
         .summary
@@ -46,9 +49,12 @@ pub fn crest_track_of(o: &Outcome, probe: &str) -> anyhow::Result<Vec<(f64, f64,
             ProbeSummary::Crest { name, at, .. } if name == probe => {
                 Some(at.iter().map(|c| (c.time, c.x, c.height)).collect())
             }
+            ProbeSummary::WaveFit { name, at, .. } if name == probe => {
+                Some(at.iter().map(|w| (w.time, w.x, w.height)).collect())
+            }
             _ => None,
         })
-        .with_context(|| format!("no crest probe `{probe}`"))
+        .with_context(|| format!("no crest or wave-fit probe `{probe}`"))
 }
 
 /// Crest (time, x, height) at the listed times of the run's crest probe ([`CREST`]).
@@ -62,7 +68,7 @@ pub fn crest_errors(o: &Outcome, scene: &Scene) -> anyhow::Result<(f64, f64)> {
     crest_errors_of(o, scene, CREST)
 }
 
-/// [`crest_errors`] of the crest probe `probe`.
+/// [`crest_errors`] of the crest or wave-fit probe `probe`.
 pub fn crest_errors_of(o: &Outcome, scene: &Scene, probe: &str) -> anyhow::Result<(f64, f64)> {
     let (h, hh, x0, g) = wave_of(scene)?;
     let c = theory::celerity(g, h, hh);
@@ -79,18 +85,22 @@ pub const FIT_WINDOW: (f64, f64) = (0.2, 1.0);
 /// Celerity from a least-squares line through the crest track x(t) in
 /// [`FIT_WINDOW`] (the crest probe's series, every sampled step), m/s.
 pub fn fitted_celerity(o: &Outcome) -> anyhow::Result<f64> {
-    fitted_celerity_over(o, FIT_WINDOW)
+    fitted_celerity_over(o, CREST, FIT_WINDOW)
 }
 
-/// [`fitted_celerity`] over the time window `window`, s.
-pub fn fitted_celerity_over(o: &Outcome, window: (f64, f64)) -> anyhow::Result<f64> {
-    let Some(ProbeRecord::Crest { samples, .. }) = o.completed()?.probe(CREST) else {
-        anyhow::bail!("run `{}` has no crest probe `{CREST}`", o.label);
+/// The celerity of the crest or wave-fit probe `probe`: a least-squares
+/// line through its x(t) series over the time window `window`, s; m/s.
+pub fn fitted_celerity_over(o: &Outcome, probe: &str, window: (f64, f64)) -> anyhow::Result<f64> {
+    let track: Vec<(f64, f64)> = match o.completed()?.probe(probe) {
+        Some(ProbeRecord::Crest { samples, .. }) => samples.iter().map(|c| (c.time, c.x)).collect(),
+        Some(ProbeRecord::WaveFit { samples, .. }) => {
+            samples.iter().map(|w| (w.time, w.x)).collect()
+        }
+        _ => anyhow::bail!("run `{}` has no crest or wave-fit probe `{probe}`", o.label),
     };
-    let (ts, xs): (Vec<f64>, Vec<f64>) = samples
-        .iter()
-        .filter(|c| c.time >= window.0 && c.time <= window.1 && c.x.is_finite())
-        .map(|c| (c.time, c.x))
+    let (ts, xs): (Vec<f64>, Vec<f64>) = track
+        .into_iter()
+        .filter(|(t, x)| *t >= window.0 && *t <= window.1 && x.is_finite())
         .unzip();
     let line = crate::metrics::polyfit(&ts, &xs, 1)?;
     Ok(line[1])
@@ -230,6 +240,31 @@ pub struct CrestFigures {
     /// Position and height errors at t = 1 s read by [`CREST_PARTICLE`]
     /// on the same run.
     pub particle_errors: Option<(f64, f64)>,
+    /// The sech² fit ([`FIT`]) on the same run, if it gave one at t = 1 s.
+    pub fit: Option<FitFigures>,
+}
+
+/// What the sech² fit of a run gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitFigures {
+    /// x0 error at t = 1 s relative to c t.
+    pub position_error: f64,
+    /// A at t = 1 s / H − 1.
+    pub height_error: f64,
+    /// Celerity of x0 over [`FIT_WINDOW`], m/s.
+    pub celerity: f64,
+}
+
+impl FitFigures {
+    /// The fit figures of a completed run of `scene`.
+    pub fn of(o: &Outcome, scene: &Scene) -> anyhow::Result<Self> {
+        let (position_error, height_error) = crest_errors_of(o, scene, FIT)?;
+        Ok(Self {
+            position_error,
+            height_error,
+            celerity: fitted_celerity_over(o, FIT, FIT_WINDOW)?,
+        })
+    }
 }
 
 /// The pressure field of a run at one instant.
@@ -315,6 +350,7 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
                     height_error,
                     fitted_celerity: fitted_celerity(&o)?,
                     particle_errors: crest_errors_of(&o, &scene, CREST_PARTICLE).ok(),
+                    fit: FitFigures::of(&o, &scene).ok(),
                 })
             }
             Err(_) => None,
@@ -449,11 +485,28 @@ fn crest_headlines(runs: &[ChannelRun], h: &mut Headlines) -> Vec<String> {
             f.height_error,
             3,
         );
+        if let Some(fit) = &f.fit {
+            h.num(
+                &format!("solitary.{}.fit_celerity_error", run.label),
+                fit.celerity / c - 1.0,
+                3,
+            );
+            h.num(
+                &format!("solitary.{}.fit_height_error_t1", run.label),
+                fit.height_error,
+                3,
+            );
+        }
         summary_lines.push(format!(
-            "{}: at t = 1 s the crest position is off by {} of the distance travelled, its height by {} of H.",
+            "{}: at t = 1 s the crest position is off by {} of the distance travelled, its height by {} of H{}.",
             run.title,
             pct(f.position_error, 2),
-            pct(f.height_error, 1)
+            pct(f.height_error, 1),
+            f.fit.map_or(String::new(), |fit| format!(
+                " (sech² fit: {} and {})",
+                pct(fit.position_error, 2),
+                pct(fit.height_error, 1)
+            ))
         ));
     }
     summary_lines
@@ -480,34 +533,44 @@ fn pressure_section(r: &SolitaryResult, suite: &Suite) -> String {
     page
 }
 
-/// Crest errors at t = 1 s read by both crest probes on the same runs (Markdown).
+/// Crest errors at t = 1 s read by the two crest probes and the sech² fit
+/// on the same runs (Markdown).
 fn probes_table(runs: &[ChannelRun]) -> String {
     let mut t = Table::new(&[
         "run",
         "position error / (c t), interpolated surface",
         "highest particle",
+        "sech² fit",
         "height error / H, interpolated surface",
         "highest particle",
+        "sech² fit",
     ]);
+    let dash = || "—".to_string();
     for run in runs {
         let Some(f) = &run.figures else { continue };
         let (pp, ph) = f
             .particle_errors
-            .map_or(("—".into(), "—".into()), |(p, h)| {
-                (pct(p, 2), pct(h, 1))
-            });
+            .map_or((dash(), dash()), |(p, h)| (pct(p, 2), pct(h, 1)));
+        let (fp, fh) = f.fit.map_or((dash(), dash()), |w| {
+            (pct(w.position_error, 2), pct(w.height_error, 1))
+        });
         t.row(&[
             run.title.to_string(),
             pct(f.position_error, 2),
             pp,
+            fp,
             pct(f.height_error, 1),
             ph,
+            fh,
         ]);
     }
     format!(
-        "The crest at t = 1 s read from the interpolated free surface (fluid fraction crossing 1/2, the default, docs/method.md §8) and by the \
-         former reading, the parabola through the tops of the lattice columns (surface = \"particle_top\"), on the same runs. Below this \
-         table the page uses the interpolated surface only.\n\n{}",
+        "The crest at t = 1 s read three ways on the same runs: from the interpolated free surface (fluid fraction crossing 1/2, the \
+         default, docs/method.md §8), by the former reading, the parabola through the tops of the lattice columns \
+         (surface = \"particle_top\"), and as the height A and position x0 of the sech² wave fitted to the whole interpolated \
+         surface (`kind = \"wave_fit\"`, docs/method.md §8.5). The first two read the top few columns, so they carry the \
+         surface's column-to-column noise; the fit reads some 5 k / l0 columns. Below this table the page uses the \
+         interpolated surface's crest.\n\n{}",
         t.render()
     )
 }
@@ -516,18 +579,25 @@ fn probes_table(runs: &[ChannelRun]) -> String {
 fn celerity_table(runs: &[ChannelRun]) -> String {
     let mut ct = Table::new(&[
         "run",
-        "fitted celerity (m/s)",
-        "theory sqrt(g (h + H)) (m/s)",
+        "crest-track celerity (m/s)",
         "error",
+        "sech² fit's x0 celerity (m/s)",
+        "error",
+        "theory sqrt(g (h + H)) (m/s)",
     ]);
     for run in runs {
         if let Some(f) = &run.figures {
             let c = run.wave.celerity;
+            let (fc, fe) = f.fit.map_or(("—".to_string(), "—".to_string()), |w| {
+                (sig(w.celerity, 4), pct(w.celerity / c - 1.0, 2))
+            });
             ct.row(&[
                 run.title.to_string(),
                 sig(f.fitted_celerity, 4),
-                sig(c, 4),
                 pct(f.fitted_celerity / c - 1.0, 2),
+                fc,
+                fe,
+                sig(c, 4),
             ]);
         }
     }

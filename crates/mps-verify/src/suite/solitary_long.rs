@@ -6,7 +6,7 @@
 //! [`compute`] runs the channel and its variants; [`section`] writes the
 //! part of `solitary.md` and its plot.
 
-use super::solitary::{crest_track, fitted_celerity_over, Wave, CREST};
+use super::solitary::{crest_track, fitted_celerity_over, Wave, CREST, FIT};
 use super::{scenes, Headlines, Outcome, Profile, RunSpec, Suite, SOLVER_VARIANTS};
 use crate::metrics::polyfit;
 use crate::plot::{self, Axes, LegendPosition, Series};
@@ -40,6 +40,12 @@ pub struct LongRun {
     /// times the wavelength, over H: the height lost per wavelength
     /// (negative: a loss), a fraction of H.
     pub height_change_per_wavelength: f64,
+    /// The sech² fit's height A (docs/method.md §8.5) against distance
+    /// travelled x0 − x0(0), at every sampled step from [`FIT_START`].
+    pub fit_heights: Vec<(f64, f64)>,
+    /// The same line through [`LongRun::fit_heights`]: the fitted height
+    /// lost per wavelength, a fraction of H (None without a fit).
+    pub fit_height_change_per_wavelength: Option<f64>,
 }
 
 /// The figures of the long channel.
@@ -98,7 +104,7 @@ pub fn long_run(o: &Outcome, wave: &Wave, wavelength: f64) -> anyhow::Result<Lon
     let (ts, xs): (Vec<f64>, Vec<f64>) = gauges.iter().map(|g| (g.2, g.0)).unzip();
     let gauge_celerity = polyfit(&ts, &xs, 1)?[1];
     let end = samples.last().map_or(0.0, |c| c.time);
-    let crest_celerity = fitted_celerity_over(o, (FIT_START, end))?;
+    let crest_celerity = fitted_celerity_over(o, CREST, (FIT_START, end))?;
     let heights: Vec<(f64, f64)> = samples
         .iter()
         .filter(|c| c.time >= FIT_START && c.x.is_finite() && c.height.is_finite())
@@ -110,6 +116,16 @@ pub fn long_run(o: &Outcome, wave: &Wave, wavelength: f64) -> anyhow::Result<Lon
         .last()
         .map(|c| (c.time, c.x, c.height))
         .ok_or_else(|| anyhow::anyhow!("run `{}` recorded no crest", o.label))?;
+    let fit_heights: Vec<(f64, f64)> = match out.probe(FIT) {
+        Some(ProbeRecord::WaveFit { samples, .. }) => samples
+            .iter()
+            .filter(|w| w.time >= FIT_START)
+            .map(|w| (w.x - wave.x0, w.height))
+            .collect(),
+        _ => vec![],
+    };
+    let (fd, fh): (Vec<f64>, Vec<f64>) = fit_heights.iter().copied().unzip();
+    let fit_slope = polyfit(&fd, &fh, 1).ok().map(|c| c[1]);
     Ok(LongRun {
         track: crest_track(o)?,
         heights,
@@ -118,6 +134,8 @@ pub fn long_run(o: &Outcome, wave: &Wave, wavelength: f64) -> anyhow::Result<Lon
         gauge_celerity,
         crest_celerity,
         height_change_per_wavelength: slope * wavelength / wave.height,
+        fit_height_change_per_wavelength: fit_slope.map(|s| s * wavelength / wave.height),
+        fit_heights,
     })
 }
 
@@ -221,8 +239,11 @@ pub fn section(
     page.push_str(&t.render());
     page.push_str(&format!(
         "\nLeast-squares line through the crest height against distance travelled (every sampled step from t = {FIT_START} s): \
-         **{} of H per wavelength** (negative: a loss; theory 0).\n\n",
-        pct(run.height_change_per_wavelength, 2)
+         **{} of H per wavelength** (negative: a loss; theory 0). The same line through the height A of the sech² wave fitted \
+         to the whole surface (docs/method.md §8.5), which does not read the surface's column noise at the crest: {}.\n\n",
+        pct(run.height_change_per_wavelength, 2),
+        run.fit_height_change_per_wavelength
+            .map_or("no fit".to_string(), |v| format!("**{} of H per wavelength**", pct(v, 2)))
     ));
     let file = "solitary_long_height.png";
     let per_h = |pts: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
@@ -238,6 +259,7 @@ pub fn section(
                 "crest tracker, every sampled step",
                 per_h(run.heights.clone()),
             ),
+            Series::points("sech² fit's A", per_h(run.fit_heights.clone())),
             Series::points(
                 "gauges: highest η",
                 per_h(run.gauges.iter().map(|g| (g.0 - w.x0, g.1)).collect()),
@@ -283,12 +305,17 @@ pub fn section(
         run.height_change_per_wavelength,
         3,
     );
+    if let Some(v) = run.fit_height_change_per_wavelength {
+        h.num("solitary.long.fit_height_change_per_wavelength", v, 3);
+    }
     lines.push(format!(
-        "Long channel ({} wavelengths): celerity from the gauges {} from sqrt(g (h + H)) (crest tracker {}); crest height {} of H per wavelength.",
+        "Long channel ({} wavelengths): celerity from the gauges {} from sqrt(g (h + H)) (crest tracker {}); crest height {} of H per wavelength (sech² fit: {}).",
         sig((run.last.1 - w.x0) / r.wavelength, 2),
         pct(run.gauge_celerity / c - 1.0, 2),
         pct(run.crest_celerity / c - 1.0, 2),
         pct(run.height_change_per_wavelength, 2),
+        run.fit_height_change_per_wavelength
+            .map_or("none".to_string(), |v| pct(v, 2)),
     ));
     page.push_str(&ensemble_section(r, h, &mut lines));
     Ok((page, lines))
@@ -367,6 +394,8 @@ mod tests {
                 gauge_celerity: celerity,
                 crest_celerity: celerity,
                 height_change_per_wavelength: 0.0,
+                fit_heights: vec![],
+                fit_height_change_per_wavelength: None,
             })
             .ok_or_else(|| "stopped".to_string())
         };
