@@ -45,8 +45,8 @@ pub enum Shifting {
     /// Rogers 2013, Comput. Methods Appl. Mech. Engrg. 265, 163–173): a
     /// fluid at rest is not shifted.
     Advective {
-        /// A, dimensionless. Default 0.25, chosen by measurement at three
-        /// spacings (method §3.8).
+        /// A, dimensionless. Default 0.1, chosen by measurement with the
+        /// solitary-wave start of method §6 (method §3.8).
         #[serde(default = "default_advective_coefficient")]
         coefficient: f64,
         /// Largest shift per step, in units of l0. Default 0.05.
@@ -55,9 +55,11 @@ pub enum Shifting {
     },
 }
 
-/// Method §3.8: 0.25 beat 1 and no shifting at h/l0 = 10, 20 and 40.
+/// Method §3.8: with Serre's start, 0.1 keeps the wave's fitted height
+/// within 1 % where 0.25 lifts it by 2–4 %, and keeps the run-up jet whole
+/// where no shifting does not.
 fn default_advective_coefficient() -> f64 {
-    0.25
+    0.1
 }
 
 fn default_coefficient() -> f64 {

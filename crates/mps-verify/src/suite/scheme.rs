@@ -153,9 +153,10 @@ fn scheme_channel_spec(tag: &str, n: f64, overrides: &[String]) -> RunSpec {
     channel_spec(format!("scheme_channel_{tag}_{n:.0}"), n, overrides)
 }
 
-/// The advective shifting coefficient the solver used before measurement
-/// chose 0.25 (docs/method.md §3.8): the ablation's last row.
-const FORMER_SHIFTING: &str = "numerics.shifting={kind=\"advective\",coefficient=1}";
+/// The advective shifting coefficient the consistent scheme used before
+/// measurement with Serre's start chose 0.1 (docs/method.md §3.8): the
+/// ablation's last row.
+const FORMER_SHIFTING: &str = "numerics.shifting={kind=\"advective\",coefficient=0.25}";
 
 /// The ablation's rows, (name, overrides): the consistent scheme without
 /// each of [`INGREDIENTS`] in turn, then with the former shifting
@@ -171,7 +172,7 @@ fn ablation_rows() -> Vec<(&'static str, Vec<String>)> {
         .collect();
     let shifting = INGREDIENTS[0].1;
     rows.push((
-        "A = 1 instead of 0.25 in the advective shifting (§3.8)",
+        "A = 0.25 instead of 0.1 in the advective shifting (§3.8)",
         consistent
             .iter()
             .map(|o| {
@@ -414,7 +415,8 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
     page.push_str(&t.render());
     page.push_str(&format!(
         "\n## Ablation (channel, h/l0 = {})\n\nThe consistent scheme with one ingredient \
-         taken out, and with the shifting coefficient it used before A = 0.25 was chosen.\n\n",
+         taken out, and with the shifting coefficient it used before A = 0.1 was chosen (A = 0.25, \
+         chosen with the first-order start).\n\n",
         sig(n[1], 3)
     ));
     let mut t = Table::new(&[
