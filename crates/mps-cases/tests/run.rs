@@ -254,7 +254,6 @@ fn the_wave_fit_reads_the_initial_wave_of_stretched_columns() {
     assert!((f.height / 0.2 - 1.0).abs() < 0.02, "{f:?}");
     assert!((f.x - 1.5).abs() < 0.1 * 0.05, "{f:?}");
     assert!((f.width / k - 1.0).abs() < 0.03, "{f:?}");
-    assert!(f.level.abs() < 0.01 * 0.2, "{f:?}");
 }
 
 #[test]
@@ -380,17 +379,10 @@ fn the_typed_series_are_the_csv_rows_and_an_observer_sees_every_step() {
             ProbeRecord::WaveFit { samples, .. } => {
                 let typed: Vec<Vec<f64>> = samples
                     .iter()
-                    .map(|w| vec![w.time, w.x, w.height, w.level, w.width, w.rms])
+                    .map(|w| vec![w.time, w.x, w.height, w.width, w.rms])
                     .collect();
                 assert_eq!(
-                    csv(&[
-                        "time_s",
-                        "x0_m",
-                        "height_m",
-                        "level_m",
-                        "width_m",
-                        "rms_residual_m"
-                    ]),
+                    csv(&["time_s", "x0_m", "height_m", "width_m", "rms_residual_m"]),
                     typed
                 );
             }

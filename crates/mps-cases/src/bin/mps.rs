@@ -393,8 +393,8 @@ fn print_summary(s: &Summary, dir: &std::path::Path) {
             ProbeSummary::WaveFit { name, at, last } => {
                 for w in at.iter().chain(last) {
                     println!(
-                        "  {name}: t = {:.4} s  sech² fit x0 = {:.4} m  A = {:.4} m  k = {:.4} m  level {:+.4} m  rms residual {:.2e} m",
-                        w.time, w.x, w.height, w.width, w.level, w.rms
+                        "  {name}: t = {:.4} s  sech² fit x0 = {:.4} m  A = {:.4} m  k = {:.4} m  rms residual {:.2e} m",
+                        w.time, w.x, w.height, w.width, w.rms
                     );
                 }
             }

@@ -4,11 +4,9 @@
 //! A particle surface carries a column-to-column noise of about 2 % of H.
 //! The crest tracker reads it, since it fits a parabola to the few columns
 //! at the top. The fit here reads the whole wave, some 5 k / l0 columns, so
-//! the noise averages out of its height and position. It fits the level
-//! around the wave too, so a level that has drifted from still water is
-//! measured, not taken for part of the wave.
+//! the noise averages out of its height and position.
 
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::crest::crest_fit;
@@ -23,15 +21,13 @@ use crate::scene::{ProbeCheck, SceneError, SurfaceMethod};
 /// height / acosh(√2).
 const HALF_HEIGHT_XI: f64 = 0.881_373_587_019_543;
 
-/// The solitary wave η = b + A sech²((x − x0) / k) fitted to a surface.
+/// The solitary wave η = A sech²((x − x0) / k) fitted to a surface.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct WaveFit {
     /// Crest position x0, m.
     pub x: f64,
-    /// Height A of the wave above the level b, m.
+    /// Height A above still water, m.
     pub height: f64,
-    /// Level b around the wave above still water, m.
-    pub level: f64,
     /// Width k, m.
     pub width: f64,
     /// Root-mean-square residual of the fit over its window, m.
@@ -43,7 +39,6 @@ impl Interpolate for WaveFit {
         WaveFit {
             x: lerp(before.x, after.x, s),
             height: lerp(before.height, after.height, s),
-            level: lerp(before.level, after.level, s),
             width: lerp(before.width, after.width, s),
             rms: lerp(before.rms, after.rms, s),
         }
@@ -57,10 +52,8 @@ pub struct WaveFitAt {
     pub time: f64,
     /// Crest position x0, m.
     pub x: f64,
-    /// Height A of the wave above the level b, m.
+    /// Height A above still water, m.
     pub height: f64,
-    /// Level b around the wave above still water, m.
-    pub level: f64,
     /// Width k, m.
     pub width: f64,
     /// Root-mean-square residual over the window, m.
@@ -71,35 +64,28 @@ persist_fields!(WaveFitAt {
     time,
     x,
     height,
-    level,
     width,
     rms
 });
 
 impl Row for WaveFitAt {
     fn values(&self) -> Vec<f64> {
-        vec![
-            self.time,
-            self.x,
-            self.height,
-            self.level,
-            self.width,
-            self.rms,
-        ]
+        vec![self.time, self.x, self.height, self.width, self.rms]
     }
 }
 
-/// The least-squares fit of η = b + A sech²((x − x0) / k) to the columns of
+/// The least-squares fit of η = A sech²((x − x0) / k) to the columns of
 /// `profile` within `reach` k of x0 (method §8.5).
 ///
-/// The start is the crest of [`crest_fit`] (3-column window), the width at
-/// half height, and b = 0. Levenberg–Marquardt then minimises the squared
-/// residual over the window; the window is re-centred on the result and the
-/// fit repeated until the window no longer changes (at most 8 times).
+/// The start is the crest of [`crest_fit`] (3-column window) and the width
+/// at half height. Levenberg–Marquardt then minimises the squared residual
+/// over the window; the window is re-centred on the result and the fit
+/// repeated until the window no longer changes (at most 8 times).
 ///
-/// None when the profile has no crest above still water, no column below
-/// half its height on either side (no width to start from), fewer than
-/// five columns in the window, or when the fit does not settle.
+/// The level far from the crest is taken as still water: the fit has no
+/// offset. None when the profile has no crest above still water, no column
+/// below half its height on either side (no width to start from), fewer
+/// than five columns in the window, or when the fit does not settle.
 pub fn sech2_fit(profile: &[SurfacePoint], l0: f64, reach: f64) -> Option<WaveFit> {
     let top = crest_fit(profile, l0, 3)?;
     if top.height <= 0.0 || !top.height.is_finite() {
@@ -109,7 +95,6 @@ pub fn sech2_fit(profile: &[SurfacePoint], l0: f64, reach: f64) -> Option<WaveFi
         top.height,
         top.x,
         half_height_width(profile, top.x, top.height)?,
-        0.0,
     ];
     let mut window: Option<(usize, usize)> = None;
     for _ in 0..8 {
@@ -118,7 +103,6 @@ pub fn sech2_fit(profile: &[SurfacePoint], l0: f64, reach: f64) -> Option<WaveFi
             return Some(WaveFit {
                 x: p[1],
                 height: p[0],
-                level: p[3],
                 width: p[2],
                 rms: (cost(&profile[w.0..w.1], p) / (w.1 - w.0) as f64).sqrt(),
             });
@@ -162,13 +146,13 @@ fn fit_window(profile: &[SurfacePoint], x0: f64, half: f64) -> Option<(usize, us
     (hi >= lo + 5).then_some((lo, hi))
 }
 
-/// Σ (η − b − A sech²((x − x0)/k))² over `points`, for p = (A, x0, k, b).
-fn cost(points: &[SurfacePoint], p: [f64; 4]) -> f64 {
+/// Σ (η − A sech²((x − x0)/k))² over `points`, for p = (A, x0, k).
+fn cost(points: &[SurfacePoint], p: [f64; 3]) -> f64 {
     points
         .iter()
         .map(|q| {
             let s = sech2((q.x - p[1]) / p[2]);
-            (q.eta - p[3] - p[0] * s).powi(2)
+            (q.eta - p[0] * s).powi(2)
         })
         .sum()
 }
@@ -178,42 +162,37 @@ fn sech2(xi: f64) -> f64 {
     1.0 / (c * c)
 }
 
-/// Levenberg–Marquardt on (A, x0, k, b) over `points` from `p`, to a
-/// relative step of 1e-12 (at most 200 iterations); None if it does not
-/// settle or leaves k ≤ 0.
-fn levenberg_marquardt(points: &[SurfacePoint], mut p: [f64; 4]) -> Option<[f64; 4]> {
+/// Levenberg–Marquardt on (A, x0, k) over `points` from `p`, to a relative
+/// step of 1e-12 (at most 200 iterations); None if it does not settle or
+/// leaves k ≤ 0.
+fn levenberg_marquardt(points: &[SurfacePoint], mut p: [f64; 3]) -> Option<[f64; 3]> {
     let mut f = cost(points, p);
     let mut lambda = 1e-3;
     for _ in 0..200 {
-        // Normal equations Jᵀ J δ = Jᵀ r of the model m = b + A s,
-        // s = sech² ξ, ξ = (x − x0)/k: ∂m/∂A = s, ∂m/∂x0 = 2 A s tanh ξ / k,
-        // ∂m/∂k = 2 A s ξ tanh ξ / k, ∂m/∂b = 1.
-        let mut jtj = Matrix4::<f64>::zeros();
-        let mut jtr = Vector4::<f64>::zeros();
+        // Normal equations Jᵀ J δ = Jᵀ r of the model m = A s, s = sech² ξ,
+        // ξ = (x − x0)/k: ∂m/∂A = s, ∂m/∂x0 = 2 A s tanh ξ / k,
+        // ∂m/∂k = 2 A s ξ tanh ξ / k.
+        let mut jtj = Matrix3::<f64>::zeros();
+        let mut jtr = Vector3::<f64>::zeros();
         for q in points {
             let xi = (q.x - p[1]) / p[2];
             let s = sech2(xi);
             let t = 2.0 * p[0] * s * xi.tanh() / p[2];
-            let j = Vector4::new(s, t, t * xi, 1.0);
+            let j = Vector3::new(s, t, t * xi);
             jtj += j * j.transpose();
-            jtr += j * (q.eta - p[3] - p[0] * s);
+            jtr += j * (q.eta - p[0] * s);
         }
         let mut accepted = false;
         while lambda < 1e12 {
             let mut m = jtj;
-            for a in 0..4 {
+            for a in 0..3 {
                 m[(a, a)] *= 1.0 + lambda;
             }
             let Some(step) = m.cholesky().map(|c| c.solve(&jtr)) else {
                 lambda *= 10.0;
                 continue;
             };
-            let trial = [
-                p[0] + step[0],
-                p[1] + step[1],
-                p[2] + step[2],
-                p[3] + step[3],
-            ];
+            let trial = [p[0] + step[0], p[1] + step[1], p[2] + step[2]];
             let ft = if trial[2] > 0.0 {
                 cost(points, trial)
             } else {
@@ -222,8 +201,7 @@ fn levenberg_marquardt(points: &[SurfacePoint], mut p: [f64; 4]) -> Option<[f64;
             if ft <= f {
                 let small = step[0].abs() <= 1e-12 * trial[0].abs()
                     && step[1].abs() <= 1e-12 * trial[2]
-                    && step[2].abs() <= 1e-12 * trial[2]
-                    && step[3].abs() <= 1e-12 * trial[0].abs();
+                    && step[2].abs() <= 1e-12 * trial[2];
                 p = trial;
                 f = ft;
                 lambda = (lambda / 10.0).max(1e-12);
@@ -250,9 +228,8 @@ pub(super) struct Sech2Fit {
     surface: SurfaceMethod,
 }
 
-/// A wave-fit probe (`kind = "wave_fit"`): height, position, width and
-/// surrounding level of the sech² wave fitted to the surface
-/// ([`sech2_fit`]).
+/// A wave-fit probe (`kind = "wave_fit"`): height, position and width of
+/// the sech² wave fitted to the surface ([`sech2_fit`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WaveFitSpec {
@@ -303,14 +280,13 @@ pub(super) fn probe(
         &format!("{}.csv", spec.name),
         &[
             &ctx.head,
-            &format!("wave fit: least-squares eta = b + A sech^2((x - x0)/k) over the columns within {} k of x0 (probe::sech2_fit)", spec.reach),
+            &format!("wave fit: least-squares eta = A sech^2((x - x0)/k) over the columns within {} k of x0 (probe::sech2_fit)", spec.reach),
             &spec.surface.note(ctx),
         ],
         &[
             ("time", "s"),
             ("x0", "m"),
             ("height", "m"),
-            ("level", "m"),
             ("width", "m"),
             ("rms_residual", "m"),
         ],
@@ -341,7 +317,6 @@ impl Measure for Sech2Fit {
             time,
             x: w.x,
             height: w.height,
-            level: w.level,
             width: w.width,
             rms: w.rms,
         }
@@ -361,7 +336,7 @@ mod tests {
     use super::*;
 
     /// A sech² wave of height `a`, centre `x0` and width `k` on columns
-    /// x = i l0, i = 1..n, plus `noise(i)` (which may hold a level).
+    /// x = i l0, i = 1..n, plus `noise(i)`.
     fn wave(
         n: usize,
         l0: f64,
@@ -403,19 +378,7 @@ mod tests {
         assert!((f.height - a).abs() < 1e-9 * a, "{f:?}");
         assert!((f.x - x0).abs() < 1e-9, "{f:?}");
         assert!((f.width - k).abs() < 1e-9 * k, "{f:?}");
-        assert!(f.level.abs() < 1e-9 * a, "{f:?}");
         assert!(f.rms < 1e-10 * a, "{f:?}");
-    }
-
-    #[test]
-    fn a_level_that_has_drifted_is_measured_apart_from_the_wave() {
-        // The water around the wave 2 cm below still water (10 % of A).
-        let (l0, a, x0, k, b) = (0.025, 0.2, 3.3123, 1.0801, -0.02);
-        let prof = wave(440, l0, a, x0, k, |_| b);
-        let f = sech2_fit(&prof, l0, 2.5).expect("a fit");
-        assert!((f.height - a).abs() < 1e-9 * a, "{f:?}");
-        assert!((f.level - b).abs() < 1e-9 * a, "{f:?}");
-        assert!((f.width - k).abs() < 1e-9 * k, "{f:?}");
     }
 
     #[test]
@@ -428,7 +391,6 @@ mod tests {
         assert!((f.height / a - 1.0).abs() < 0.005, "{f:?}");
         assert!((f.x - x0).abs() < 0.2 * l0, "{f:?}");
         assert!((f.width / k - 1.0).abs() < 0.01, "{f:?}");
-        assert!(f.level.abs() < 0.005 * a, "{f:?}");
         // The residual is the noise: rms of U(−b, b) is b/√3.
         let rms = 0.04 * a / 3f64.sqrt();
         assert!((f.rms / rms - 1.0).abs() < 0.2, "{f:?} against {rms}");
