@@ -55,9 +55,9 @@ pub enum Shifting {
     },
 }
 
-/// Method §3.8: with Serre's start, 0.1 keeps the wave's fitted height
-/// within 1 % where 0.25 lifts it by 2–4 %, and keeps the run-up jet whole
-/// where no shifting does not.
+/// Method §3.8: with Serre's start, 0.1 lifts the wave's fitted height by
+/// 0–1.9 % at h/l0 = 10–40 where 0.25 lifts it by 0.5–3.6 %, and keeps the
+/// run-up jet whole where no shifting does not.
 fn default_advective_coefficient() -> f64 {
     0.1
 }
