@@ -286,6 +286,7 @@ persist_fields!(SimulationState {
     steps,
     neighbours_built_at,
     start_number_density,
+    reference_number_density,
     multigrid,
     initial_projection_removed,
 });
@@ -420,6 +421,7 @@ mod tests {
                 time: 0.1 + 0.2,
                 steps: 17,
                 start_number_density: vec![6.5, 7.25],
+                reference_number_density: vec![7.0, 7.5],
                 multigrid: MultigridCache {
                     spectral_radii: vec![(1.9, 1.1), (0.0, 0.0)],
                     setups: 33,

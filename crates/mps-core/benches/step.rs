@@ -117,6 +117,7 @@ impl Fixture {
             ops: self.sim.operators(),
             density: cfg.density,
             dt: self.dt,
+            reference_number_density: &[],
         }
     }
 

@@ -154,6 +154,9 @@ pub struct Simulation {
     /// The shifts of the step (§3.8); `scratch` holds the velocity change.
     shift_buffer: Vec<Vec2>,
     start_number_density: Vec<f64>,
+    /// The compression-only term's reference of each particle (§4.4);
+    /// empty for the lattice's n0.
+    reference_number_density: Vec<f64>,
     initial_projection_removed: Option<f64>,
 }
 
@@ -177,11 +180,32 @@ impl Simulation {
             scratch: Vec::new(),
             shift_buffer: Vec::new(),
             start_number_density: Vec::new(),
+            reference_number_density: Vec::new(),
             initial_projection_removed: None,
         };
         sim.neighbours.build(&sim.particles.pos);
         sim.update_number_density();
+        sim.reference_number_density = sim.initial_reference();
         Ok(sim)
+    }
+
+    /// max(n0, n_i(0)) of every particle for
+    /// [`crate::config::ppe::DensityReference::Initial`], else empty (§4.4).
+    fn initial_reference(&self) -> Vec<f64> {
+        use crate::config::ppe::{DensityReference, Projection};
+        let Projection::Exact {
+            density_reference: DensityReference::Initial,
+            ..
+        } = self.config.ppe.projection
+        else {
+            return Vec::new();
+        };
+        let n0 = self.ops.lattice.n0;
+        self.particles
+            .number_density
+            .iter()
+            .map(|&n| n.max(n0))
+            .collect()
     }
 
     /// The options.
@@ -470,6 +494,7 @@ impl Simulation {
             ops: &self.ops,
             density: cfg.density,
             dt,
+            reference_number_density: &self.reference_number_density,
         };
         self.ppe.get_mut().assemble(&input);
         timing.ppe_assembly += t.elapsed();

@@ -39,6 +39,7 @@ fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, Approxima
         ops: &ops,
         density: 1000.0,
         dt: 1e-3,
+        reference_number_density: &[],
     });
     (p, sys)
 }

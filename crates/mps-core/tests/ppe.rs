@@ -34,6 +34,7 @@ fn input<'a>(s: &'a Setup, vel: &'a [Vec2], gravity: f64, dt: f64) -> PpeInput<'
         ops: &s.ops,
         density: 1000.0,
         dt,
+        reference_number_density: &[],
     }
 }
 
@@ -343,4 +344,53 @@ fn exact_projection_divergence_is_exact_for_linear_fields_at_the_surface() {
     );
     assert!(checked > 10);
     assert!(worst_exact < 1e-12, "corrected divergence {worst_exact:e}");
+}
+
+/// Method §4.4: on particles jittered by ±0.15 l0 at rest (no gravity, so
+/// the source is the density term alone), measured from their mean number
+/// density, the excess is a little positive here and negative there. The
+/// compression-only term of each particle's own excess sums the positive
+/// parts; that of the smoothed excess sums the positive parts of
+/// neighbourhood means, which a convex mean cannot make larger. Measured:
+/// 0.70 of it (the noise is correlated over a spacing: a close pair raises
+/// both number densities, so a 3.1 l0 mean removes only part of it).
+#[test]
+fn the_smoothed_density_excess_does_not_sum_the_particle_scale_noise() {
+    use mps_core::config::ppe::DensityExcess;
+    let s = jittered_tank(
+        (0.5, 0.3, 0.4),
+        0.01,
+        Kernel::QuarticSpline,
+        Radii::default(),
+        0.15,
+        11,
+    );
+    let rest = vec![Vec2::zeros(); s.p.len()];
+    // The reference is the mean over the fluid with full support, so that
+    // the excess has mean zero there (a jittered tank is 1 % denser than the
+    // lattice on average, next to its walls most).
+    let n0 = s.ops.lattice.n0;
+    let full: Vec<f64> = (0..s.p.len())
+        .filter(|&i| s.p.kind[i] == Kind::Fluid && s.p.number_density[i] > 0.97 * n0)
+        .map(|i| s.p.number_density[i])
+        .collect();
+    let reference = vec![full.iter().sum::<f64>() / full.len() as f64; s.p.len()];
+    let total = |excess: DensityExcess| {
+        let mut sys = ExactProjection::new(0.05, 0.2, 1.0).with_density_excess(excess);
+        sys.assemble(&PpeInput {
+            reference_number_density: &reference,
+            ..input(&s, &rest, 0.0, 1e-3)
+        });
+        let rhs = &sys.assembly.system.rhs;
+        assert!(rhs.iter().all(|b| *b >= 0.0), "a compression-only term");
+        rhs.iter().sum::<f64>()
+    };
+    let particle = total(DensityExcess::Particle);
+    let smoothed = total(DensityExcess::Smoothed);
+    println!(
+        "sum of the density term: {particle:.4e} (particle), {smoothed:.4e} (smoothed), ratio {:.3}",
+        smoothed / particle
+    );
+    assert!(particle > 0.0);
+    assert!(smoothed < particle, "{smoothed} against {particle}");
 }

@@ -11,10 +11,17 @@ const WIDTH: f64 = 1.0;
 const DEPTH: f64 = 0.3;
 const L0: f64 = 0.02;
 
-/// The exact projection with advective shifting and the initial
-/// projection (docs/method.md §3.8, §6).
+/// The exact projection with advective shifting, the initial projection
+/// and the density term measured from the start's own number density
+/// (docs/method.md §3.8, §4.4, §6; [`sloshing`] starts denser than the
+/// lattice, so that reference is part of the state).
 fn config_consistent() -> SolverConfig {
     let mut cfg = config(true);
+    cfg.ppe.projection = Projection::Exact {
+        stabilisation: 0.05,
+        density_reference: mps_core::config::ppe::DensityReference::Initial,
+        density_excess: Default::default(),
+    };
     cfg.shifting = mps_core::Shifting::Advective {
         coefficient: 1.0,
         max_shift: 0.05,
@@ -33,12 +40,14 @@ fn config(exact: bool) -> SolverConfig {
     cfg
 }
 
-/// Still water set sloshing: u = 0.3 cos(π x / W) m/s, so particles move
-/// and the neighbour list is rebuilt along the way.
+/// Still water squeezed to 98 % of its height and set sloshing:
+/// u = 0.3 cos(π x / W) m/s, so particles move and the neighbour list is
+/// rebuilt along the way.
 fn sloshing() -> Particles {
     let mut p = still_water_tank(WIDTH, DEPTH, 0.6, L0, dummy_layers_for(3.1));
     for i in 0..p.len() {
         if p.kind[i] == Kind::Fluid {
+            p.pos[i].y *= 0.98;
             p.vel[i] = Vec2::new(0.3 * (std::f64::consts::PI * p.pos[i].x / WIDTH).cos(), 0.0);
         }
     }

@@ -2,6 +2,7 @@
 //! hydrostatic bottom pressure, no particle lost, a flat surface, and the
 //! kinetic energy of the spurious currents.
 
+use mps_core::config::ppe::DensityReference;
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::{
     Bounds, Kind, Particles, Projection, Simulation, SolverConfig, SourceTerm, StepRecord,
@@ -345,3 +346,50 @@ fn the_velocity_projection_removes_energy_once_and_leaves_the_particles() {
         "second projection removed {second} J/m after {first}"
     );
 }
+
+/// Method §4.4: a start denser than the lattice (here still water squeezed
+/// to 97 % of its height, as a column of rounded row count is) is expanded
+/// by the compression-only term when it measures from the lattice's n0, and
+/// kept with [`DensityReference::Initial`], which measures from each
+/// particle's own starting number density.
+#[test]
+fn a_start_denser_than_the_lattice_is_kept_with_the_initial_density_reference() {
+    let rise = |reference: DensityReference| {
+        let l0 = DEPTH / 10.0;
+        let mut cfg = config_exact(l0);
+        cfg.ppe.projection = Projection::Exact {
+            stabilisation: 0.05,
+            density_reference: reference,
+            density_excess: Default::default(),
+        };
+        let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Fluid {
+                p.pos[i].y *= 0.97;
+            }
+        }
+        let centre = |p: &Particles| {
+            let fluid: Vec<usize> = p.fluid_indices().collect();
+            fluid.iter().map(|&i| p.pos[i].y).sum::<f64>() / fluid.len() as f64
+        };
+        let start = centre(&p);
+        let mut sim = Simulation::new(p, cfg).unwrap();
+        for _ in 0..100 {
+            sim.step().unwrap();
+        }
+        (centre(&sim.particles) - start) / l0
+    };
+    let lattice = rise(DensityReference::Lattice);
+    let initial = rise(DensityReference::Initial);
+    println!(
+        "centre of mass after 100 steps: {lattice:+.4} l0 (lattice n0), {initial:+.4} l0 (initial)"
+    );
+    // Undoing the 3 % squeeze entirely lifts the centre (at about h/2) by
+    // 0.03 × 0.25 m = 0.15 l0: ask for a third of that.
+    assert!(lattice > 0.05, "lattice reference: {lattice} l0");
+    assert!(
+        initial.abs() < 0.2 * lattice,
+        "initial reference: {initial} l0"
+    );
+}
+

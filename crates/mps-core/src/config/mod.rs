@@ -348,7 +348,11 @@ mod tests {
         cfg.gradient_correction = true;
         assert_eq!(field(&cfg), Err("gradient_correction".into()));
         cfg.gradient_correction = false;
-        cfg.ppe.projection = Projection::Exact { stabilisation: 0.0 };
+        cfg.ppe.projection = Projection::Exact {
+            stabilisation: 0.0,
+            density_reference: Default::default(),
+            density_excess: Default::default(),
+        };
         assert_eq!(field(&cfg), Err("ppe.projection.stabilisation".into()));
     }
 

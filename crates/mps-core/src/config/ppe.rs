@@ -84,7 +84,47 @@ pub enum Projection {
         /// ε, dimensionless, in (0, 1]. Default 0.05.
         #[serde(default = "default_stabilisation")]
         stabilisation: f64,
+        /// The number density the compression-only term measures a
+        /// compression from (method §4.4). Default the lattice's n0.
+        #[serde(default)]
+        density_reference: DensityReference,
+        /// Which excess over that reference the term expands (method §4.4).
+        /// Default each particle's own.
+        #[serde(default)]
+        density_excess: DensityExcess,
     },
+}
+
+/// The excess of number density the exact projection's compression-only
+/// term (method §4.4) answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityExcess {
+    /// Each particle's own n^k − reference.
+    #[default]
+    Particle,
+    /// The kernel-weighted mean of the excess over the particle and its
+    /// fluid neighbours with full support. Shifting moves particles by a
+    /// fraction of a spacing and leaves the number density a little higher
+    /// here and lower there; expanding every local excess (and never
+    /// contracting) turns that into volume. The mean sees the drift of
+    /// the whole neighbourhood, not the particle-scale rearrangement.
+    Smoothed,
+}
+
+/// What the exact projection's compression-only density term (method §4.4)
+/// counts as compressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityReference {
+    /// n^k > n0, the lattice's number density.
+    #[default]
+    Lattice,
+    /// n^k > max(n0, n_i(0)), n_i(0) the particle's number density at the
+    /// start of the run: a start that is denser than the lattice in places
+    /// (columns of rounded row counts, method §6) is not expanded into a
+    /// wave taller than the one it describes.
+    Initial,
 }
 
 fn default_stabilisation() -> f64 {
@@ -96,6 +136,8 @@ impl Projection {
     pub fn exact() -> Self {
         Projection::Exact {
             stabilisation: default_stabilisation(),
+            density_reference: DensityReference::Lattice,
+            density_excess: DensityExcess::Particle,
         }
     }
 }
@@ -170,7 +212,7 @@ impl SourceTerm {
 impl Projection {
     /// Checks ε of the exact projection.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if let Projection::Exact { stabilisation } = *self {
+        if let Projection::Exact { stabilisation, .. } = *self {
             if !(stabilisation > 0.0 && stabilisation <= 1.0) {
                 return Err(ConfigError::new(
                     "stabilisation",

@@ -15,6 +15,8 @@
 
 use super::block_rows::BlockRows;
 use super::{Assembly, PpeInput, PressureProjection};
+use crate::config::ppe::DensityExcess;
+use crate::kernel::Kernel;
 use crate::linsolve::{room, CsrMatrix};
 use crate::neighbours::NeighbourList;
 use crate::operators::{Operators, CORRECTION_MIN_DET, DIM};
@@ -53,6 +55,7 @@ pub struct ExactProjection {
     /// The last assembly.
     pub assembly: Assembly,
     stabilisation: f64,
+    density_excess: DensityExcess,
     gamma: f64,
     relaxation: f64,
     /// The wall particle of each dummy (or u32::MAX).
@@ -169,13 +172,29 @@ fn mirror_upper(upper: &BlockRows<(u32, f64)>, lower: &mut Vec<usize>, a: &mut C
     }
 }
 
+/// Method §4.4: a fluid particle whose number density is more than this
+/// fraction of n0 below its reference is short of support (the two surface
+/// rows, at 0.65 and 0.95 n0 on the lattice) and is left out of the
+/// smoothed excess of its neighbours.
+const SHORT_OF_SUPPORT: f64 = 0.03;
+
 impl ExactProjection {
+    /// The same projection with the density term's excess taken as
+    /// `density_excess` (§4.4).
+    pub fn with_density_excess(self, density_excess: DensityExcess) -> Self {
+        Self {
+            density_excess,
+            ..self
+        }
+    }
+
     /// The projection with stabilisation ε (§4.5), the weight γ of the
     /// compression-only density term (§4.4) and that term's relaxation.
     pub fn new(stabilisation: f64, gamma: f64, relaxation: f64) -> Self {
         Self {
             assembly: Assembly::default(),
             stabilisation,
+            density_excess: DensityExcess::Particle,
             gamma,
             relaxation,
             owner: Vec::new(),
@@ -431,7 +450,31 @@ impl ExactProjection {
         });
         // −D u* of each particle, added to its column's unknown.
         let relaxation = self.relaxation;
-        let compression = |n: f64| relaxation * (n - lat.n0) / (lat.n0 * dt);
+        let reference = |k: usize| {
+            inp.reference_number_density
+                .get(k)
+                .copied()
+                .unwrap_or(lat.n0)
+        };
+        let excess = |j: usize| inp.start_number_density[j] - reference(j);
+        // §4.4: the mean excess of k and of its fluid neighbours that are
+        // not short of support (the surface rows are), weighted by the
+        // quartic spline of radius r_e,n whatever the kernel (the 1/r one
+        // has no finite weight at r = 0).
+        let smooth = |r: f64| Kernel::QuarticSpline.weight(r, lat.re_n);
+        let smoothed_excess = |k: usize| {
+            let (mut sum, mut weights) = (excess(k), smooth(0.0));
+            for &j in nb.of(k) {
+                let j = j as usize;
+                if j != k && kind[j] == Kind::Fluid && excess(j) > -SHORT_OF_SUPPORT * lat.n0 {
+                    let w = smooth((inp.pos[j] - inp.pos[k]).norm());
+                    sum += w * excess(j);
+                    weights += w;
+                }
+            }
+            sum / weights
+        };
+        let compression = |n: f64, k: usize| relaxation * (n - reference(k)) / (lat.n0 * dt);
         for (k, &kind_k) in kind.iter().enumerate() {
             let Some(col) = column(inp, &self.owner, k) else {
                 continue;
@@ -450,7 +493,11 @@ impl ExactProjection {
             // The density term at fluid particles only: a wall particle's
             // number density is short wherever the fluid is, by design.
             if col as usize == k && kind_k == Kind::Fluid {
-                target += self.gamma * compression(inp.start_number_density[k]).max(0.0);
+                let n = match self.density_excess {
+                    DensityExcess::Particle => inp.start_number_density[k],
+                    DensityExcess::Smoothed => reference(k) + smoothed_excess(k),
+                };
+                target += self.gamma * compression(n, k).max(0.0);
             }
             rhs[u as usize] += (rho / dt) * target / (c * c);
         }

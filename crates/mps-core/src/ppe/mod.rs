@@ -105,6 +105,9 @@ pub struct PpeInput<'a> {
     pub gravity: f64,
     /// Time step Δt, s.
     pub dt: f64,
+    /// Per particle, the number density above which the exact projection's
+    /// density term counts a compression (§4.4); empty: n0 for every one.
+    pub reference_number_density: &'a [f64],
 }
 
 /// Parallelism of a Cholesky solve: sequential, so that results do not
@@ -258,9 +261,17 @@ impl PpeSystem {
                     cfg.gradient_correction,
                 ))
             }
-            (Projection::Exact { stabilisation }, SourceTerm::Mixed { gamma }) => {
-                PpeSystem::Exact(ExactProjection::new(stabilisation, gamma, ppe.relaxation))
-            }
+            (
+                Projection::Exact {
+                    stabilisation,
+                    density_excess,
+                    ..
+                },
+                SourceTerm::Mixed { gamma },
+            ) => PpeSystem::Exact(
+                ExactProjection::new(stabilisation, gamma, ppe.relaxation)
+                    .with_density_excess(density_excess),
+            ),
             (Projection::Exact { .. }, SourceTerm::NumberDensity) => {
                 unreachable!(
                     "SolverConfig::validate refuses the exact projection without the mixed source"

@@ -8,7 +8,8 @@
 //! - the neighbour list, valid within its skin of the positions it was
 //!   built at: a list rebuilt from those positions is the same list, and it
 //!   goes stale at the same step;
-//! - the number density at the start of the step (the mixed source term);
+//! - the number density at the start of the step (the mixed source term),
+//!   and the density term's reference from the start of the run;
 //! - the multigrid's spectral-radius estimates, reused between refreshes
 //!   ([`MultigridCache`]).
 //!
@@ -41,6 +42,9 @@ pub struct SimulationState {
     /// Number density at the start of the last step (empty unless the
     /// source term is mixed).
     pub start_number_density: Vec<f64>,
+    /// The density term's reference of each particle, from the start of the
+    /// run (empty unless the projection asks for it, method §4.4).
+    pub reference_number_density: Vec<f64>,
     /// What the multigrid preconditioner carries between solves.
     pub multigrid: MultigridCache,
     /// Kinetic energy the initial projection removed, J/m, once it has run.
@@ -56,6 +60,7 @@ impl Simulation {
             steps: self.step,
             neighbours_built_at: self.neighbours.built_at().to_vec(),
             start_number_density: self.start_number_density.clone(),
+            reference_number_density: self.reference_number_density.clone(),
             multigrid: self.ppe.get().assembly().system.multigrid_cache(),
             initial_projection_removed: self.initial_projection_removed,
         }
@@ -73,6 +78,7 @@ impl Simulation {
         sim.time = state.time;
         sim.step = state.steps;
         sim.start_number_density = state.start_number_density;
+        sim.reference_number_density = state.reference_number_density;
         sim.initial_projection_removed = state.initial_projection_removed;
         sim.ppe
             .get_mut()
