@@ -194,7 +194,7 @@ impl Simulation {
     fn initial_reference(&self) -> Vec<f64> {
         use crate::config::ppe::{DensityReference, Projection};
         let Projection::Exact {
-            density_reference: DensityReference::Initial,
+            density_reference: DensityReference::Initial | DensityReference::InitialAndShifts,
             ..
         } = self.config.ppe.projection
         else {
@@ -558,6 +558,30 @@ impl Simulation {
             threshold,
             &mut self.shift_buffer,
         );
+        let follow = matches!(
+            self.config.ppe.projection,
+            crate::config::ppe::Projection::Exact {
+                density_reference: crate::config::ppe::DensityReference::InitialAndShifts,
+                ..
+            }
+        ) && !self.reference_number_density.is_empty();
+        if follow {
+            // reference −= n before the shift, += n after it (§4.4).
+            let (ops, nb, pos, kind) = (
+                &self.ops,
+                &self.neighbours,
+                &self.particles.pos,
+                &self.particles.kind,
+            );
+            self.reference_number_density
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, r)| {
+                    if kind[i] == Kind::Fluid {
+                        *r -= ops.number_density(i, pos, nb.of(i));
+                    }
+                });
+        }
         crate::shifting::apply(
             &mut self.particles,
             &self.neighbours,
@@ -565,6 +589,23 @@ impl Simulation {
             &self.shift_buffer,
             &mut self.scratch,
         );
+        if follow {
+            self.neighbours.update(&self.particles.pos);
+            let (ops, nb, pos, kind) = (
+                &self.ops,
+                &self.neighbours,
+                &self.particles.pos,
+                &self.particles.kind,
+            );
+            self.reference_number_density
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, r)| {
+                    if kind[i] == Kind::Fluid {
+                        *r += ops.number_density(i, pos, nb.of(i));
+                    }
+                });
+        }
     }
 
     /// `scratch` = −(Δt/ρ) ∇p of the last solve at every particle, with

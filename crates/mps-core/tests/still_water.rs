@@ -393,3 +393,40 @@ fn a_start_denser_than_the_lattice_is_kept_with_the_initial_density_reference() 
     );
 }
 
+/// Method §4.4: in a moving flow with advective shifting (A = 1, a strong
+/// one, so that 200 steps show it), the compression-only term expands the
+/// excess of number density that each shift leaves and never contracts the
+/// deficit, so the water rises; with [`DensityReference::InitialAndShifts`]
+/// the shifts' changes are not counted and it rises less.
+#[test]
+fn the_shifts_leave_no_excess_to_expand_with_the_reference_that_follows_them() {
+    let rise = |reference: DensityReference| {
+        let l0 = DEPTH / 10.0;
+        let mut cfg = config_exact(l0);
+        cfg.ppe.projection = Projection::Exact {
+            stabilisation: 0.05,
+            density_reference: reference,
+            density_excess: Default::default(),
+        };
+        cfg.shifting = mps_core::Shifting::Advective {
+            coefficient: 1.0,
+            max_shift: 0.05,
+        };
+        let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
+        add_gaussian_flow(&mut p);
+        let centre = |p: &Particles| {
+            let fluid: Vec<usize> = p.fluid_indices().collect();
+            fluid.iter().map(|&i| p.pos[i].y).sum::<f64>() / fluid.len() as f64
+        };
+        let start = centre(&p);
+        let mut sim = Simulation::new(p, cfg).unwrap();
+        for _ in 0..200 {
+            sim.step().unwrap();
+        }
+        (centre(&sim.particles) - start) / l0
+    };
+    let initial = rise(DensityReference::Initial);
+    let following = rise(DensityReference::InitialAndShifts);
+    println!("centre of mass after 200 steps: {initial:+.4} l0 (initial), {following:+.4} l0 (initial and shifts)");
+    assert!(following < initial, "{following} l0 against {initial} l0");
+}

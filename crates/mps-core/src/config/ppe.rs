@@ -125,6 +125,11 @@ pub enum DensityReference {
     /// (columns of rounded row counts, method §6) is not expanded into a
     /// wave taller than the one it describes.
     Initial,
+    /// As [`DensityReference::Initial`], plus every change of the
+    /// particle's number density that shifting (method §3.8) made: a shift
+    /// only moves the points the fields are sampled at, so the density it
+    /// leaves is not a compression to answer.
+    InitialAndShifts,
 }
 
 fn default_stabilisation() -> f64 {
