@@ -567,20 +567,7 @@ impl Simulation {
         ) && !self.reference_number_density.is_empty();
         if follow {
             // reference −= n before the shift, += n after it (§4.4).
-            let (ops, nb, pos, kind) = (
-                &self.ops,
-                &self.neighbours,
-                &self.particles.pos,
-                &self.particles.kind,
-            );
-            self.reference_number_density
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(i, r)| {
-                    if kind[i] == Kind::Fluid {
-                        *r -= ops.number_density(i, pos, nb.of(i));
-                    }
-                });
+            self.add_number_density_to_reference(-1.0);
         }
         crate::shifting::apply(
             &mut self.particles,
@@ -591,21 +578,22 @@ impl Simulation {
         );
         if follow {
             self.neighbours.update(&self.particles.pos);
-            let (ops, nb, pos, kind) = (
-                &self.ops,
-                &self.neighbours,
-                &self.particles.pos,
-                &self.particles.kind,
-            );
-            self.reference_number_density
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(i, r)| {
-                    if kind[i] == Kind::Fluid {
-                        *r += ops.number_density(i, pos, nb.of(i));
-                    }
-                });
+            self.add_number_density_to_reference(1.0);
         }
+    }
+
+    /// reference_i += sign · n_i at the current positions, fluid particles
+    /// only (§4.4, `DensityReference::InitialAndShifts`).
+    fn add_number_density_to_reference(&mut self, sign: f64) {
+        let (ops, nb, p) = (&self.ops, &self.neighbours, &self.particles);
+        self.reference_number_density
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, r)| {
+                if p.kind[i] == Kind::Fluid {
+                    *r += sign * ops.number_density(i, &p.pos, nb.of(i));
+                }
+            });
     }
 
     /// `scratch` = −(Δt/ρ) ∇p of the last solve at every particle, with
