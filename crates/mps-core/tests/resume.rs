@@ -13,9 +13,8 @@ const L0: f64 = 0.02;
 
 /// The exact projection with advective shifting, the initial projection
 /// and the density term measured from the start's own number density and
-/// the shifts' changes of it
-/// (docs/method.md §3.8, §4.4, §6; [`sloshing`] starts denser than the
-/// lattice, so that reference is part of the state).
+/// the shifts' changes of it (docs/method.md §3.8, §4.4, §6; [`sloshing`]
+/// starts denser than the lattice, so that reference is part of the state).
 fn config_consistent() -> SolverConfig {
     let mut cfg = config(true);
     cfg.ppe.projection = Projection::Exact {

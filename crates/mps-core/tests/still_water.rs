@@ -347,6 +347,31 @@ fn the_velocity_projection_removes_energy_once_and_leaves_the_particles() {
     );
 }
 
+/// [`config_exact`] with the density term measured from `reference` (§4.4).
+fn config_with_reference(l0: f64, reference: DensityReference) -> SolverConfig {
+    let mut cfg = config_exact(l0);
+    cfg.ppe.projection = Projection::Exact {
+        stabilisation: 0.05,
+        density_reference: reference,
+        density_excess: Default::default(),
+    };
+    cfg
+}
+
+/// How far the fluid's centre of mass rises in `steps` steps, in l0.
+fn centre_rise(p: Particles, cfg: SolverConfig, steps: usize) -> f64 {
+    let centre = |p: &Particles| {
+        let fluid: Vec<usize> = p.fluid_indices().collect();
+        fluid.iter().map(|&i| p.pos[i].y).sum::<f64>() / fluid.len() as f64
+    };
+    let (start, l0) = (centre(&p), cfg.l0);
+    let mut sim = Simulation::new(p, cfg).unwrap();
+    for _ in 0..steps {
+        sim.step().unwrap();
+    }
+    (centre(&sim.particles) - start) / l0
+}
+
 /// Method §4.4: a start denser than the lattice (here still water squeezed
 /// to 97 % of its height, as a column of rounded row count is) is expanded
 /// by the compression-only term when it measures from the lattice's n0, and
@@ -356,28 +381,13 @@ fn the_velocity_projection_removes_energy_once_and_leaves_the_particles() {
 fn a_start_denser_than_the_lattice_is_kept_with_the_initial_density_reference() {
     let rise = |reference: DensityReference| {
         let l0 = DEPTH / 10.0;
-        let mut cfg = config_exact(l0);
-        cfg.ppe.projection = Projection::Exact {
-            stabilisation: 0.05,
-            density_reference: reference,
-            density_excess: Default::default(),
-        };
         let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
         for i in 0..p.len() {
             if p.kind[i] == Kind::Fluid {
                 p.pos[i].y *= 0.97;
             }
         }
-        let centre = |p: &Particles| {
-            let fluid: Vec<usize> = p.fluid_indices().collect();
-            fluid.iter().map(|&i| p.pos[i].y).sum::<f64>() / fluid.len() as f64
-        };
-        let start = centre(&p);
-        let mut sim = Simulation::new(p, cfg).unwrap();
-        for _ in 0..100 {
-            sim.step().unwrap();
-        }
-        (centre(&sim.particles) - start) / l0
+        centre_rise(p, config_with_reference(l0, reference), 100)
     };
     let lattice = rise(DensityReference::Lattice);
     let initial = rise(DensityReference::Initial);
@@ -402,28 +412,14 @@ fn a_start_denser_than_the_lattice_is_kept_with_the_initial_density_reference() 
 fn the_shifts_leave_no_excess_to_expand_with_the_reference_that_follows_them() {
     let rise = |reference: DensityReference| {
         let l0 = DEPTH / 10.0;
-        let mut cfg = config_exact(l0);
-        cfg.ppe.projection = Projection::Exact {
-            stabilisation: 0.05,
-            density_reference: reference,
-            density_excess: Default::default(),
-        };
+        let mut cfg = config_with_reference(l0, reference);
         cfg.shifting = mps_core::Shifting::Advective {
             coefficient: 1.0,
             max_shift: 0.05,
         };
         let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
         add_gaussian_flow(&mut p);
-        let centre = |p: &Particles| {
-            let fluid: Vec<usize> = p.fluid_indices().collect();
-            fluid.iter().map(|&i| p.pos[i].y).sum::<f64>() / fluid.len() as f64
-        };
-        let start = centre(&p);
-        let mut sim = Simulation::new(p, cfg).unwrap();
-        for _ in 0..200 {
-            sim.step().unwrap();
-        }
-        (centre(&sim.particles) - start) / l0
+        centre_rise(p, cfg, 200)
     };
     let initial = rise(DensityReference::Initial);
     let following = rise(DensityReference::InitialAndShifts);
