@@ -14,6 +14,7 @@ pub mod probe;
 pub mod run;
 pub mod scene;
 pub mod solitary;
+pub mod stored;
 pub mod study;
 
 pub use scene::{Scene, SceneError, Warning};

@@ -156,6 +156,94 @@ pub struct Summary {
     pub files: Vec<String>,
 }
 
+/// Field by field with a variant tag first (`crate::stored`).
+impl crate::checkpoint::Persist for Status {
+    fn save(&self, e: &mut Encoder) {
+        match self {
+            Status::Running => e.put(&0u8),
+            Status::Completed => e.put(&1u8),
+            Status::StepLimit { steps } => {
+                e.put(&2u8);
+                e.put(steps);
+            }
+            Status::Stopped {
+                step,
+                particle,
+                message,
+            } => {
+                e.put(&3u8);
+                e.put(step);
+                e.put(particle);
+                e.put(message);
+            }
+        }
+    }
+    fn load(d: &mut Decoder<'_>) -> Result<Self, checkpoint::DecodeError> {
+        Ok(match d.get::<u8>()? {
+            0 => Status::Running,
+            1 => Status::Completed,
+            2 => Status::StepLimit { steps: d.get()? },
+            3 => Status::Stopped {
+                step: d.get()?,
+                particle: d.get()?,
+                message: d.get()?,
+            },
+            t => return Err(d.error(format!("status tag {t} is not 0–3"))),
+        })
+    }
+}
+
+/// Field by field; the scene as its TOML text, read back by
+/// [`Scene::from_toml_str`] (`crate::stored`).
+impl crate::checkpoint::Persist for Summary {
+    fn save(&self, e: &mut Encoder) {
+        e.put(&self.solver_version);
+        e.put(&self.scene_name);
+        e.put(&self.scene_hash);
+        e.put(&self.scene.to_toml());
+        e.put(&self.warnings);
+        e.put(&self.status);
+        e.put(&self.wall_time_s);
+        e.put(&self.steps);
+        e.put(&self.simulated_time_s);
+        e.put(&self.particles);
+        e.put(&self.still_level_m);
+        e.put(&self.global);
+        e.put(&self.initial_projection_removed_j_per_m);
+        e.put(&self.probes);
+        e.put(&self.files);
+    }
+    fn load(d: &mut Decoder<'_>) -> Result<Self, checkpoint::DecodeError> {
+        let (solver_version, scene_name, scene_hash) = (d.get()?, d.get()?, d.get()?);
+        let text: String = d.get()?;
+        let scene = Scene::from_toml_str(&text)
+            .map_err(|e| d.error(format!("the stored scene does not read back: {e}")))?;
+        Ok(Self {
+            solver_version,
+            scene_name,
+            scene_hash,
+            scene,
+            warnings: d.get()?,
+            status: d.get()?,
+            wall_time_s: d.get()?,
+            steps: d.get()?,
+            simulated_time_s: d.get()?,
+            particles: d.get()?,
+            still_level_m: d.get()?,
+            global: d.get()?,
+            initial_projection_removed_j_per_m: d.get()?,
+            probes: d.get()?,
+            files: d.get()?,
+        })
+    }
+}
+
+crate::checkpoint::persist_fields!(RunOutput {
+    summary,
+    global,
+    probes
+});
+
 /// Why a run failed. Outputs written before the failure stay valid, and
 /// `summary.json` records it (except for [`RunError::Scene`], a checkpoint
 /// that [`resume`] refuses before touching any file, and a failure to

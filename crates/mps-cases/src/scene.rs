@@ -165,13 +165,14 @@ pub enum InitialCondition {
         height: f64,
         /// Crest position x0, m (required).
         crest_x: f64,
-        /// Which velocity field. Default `"paper"`.
+        /// Which velocity field. Default `"divergence_free"` (the
+        /// consistent scheme's start, method §6, §7.7).
         #[serde(default)]
         velocity: SolitaryVelocity,
-        /// The width of the profile. Default `"first_order"`.
+        /// The width of the profile. Default `"serre"`.
         #[serde(default)]
         profile: SolitaryProfile,
-        /// How the columns are filled up to h + η. Default `"lattice"`
+        /// How the columns are filled up to h + η. Default `"stretched"`
         /// (method §6).
         #[serde(default)]
         columns: ColumnFill,
@@ -193,13 +194,14 @@ pub enum InitialCondition {
 pub enum SolitaryVelocity {
     /// The paper's u = (η / h) sqrt(g h); larger than the mass-consistent
     /// value by sqrt(1 + H/h) at the crest.
-    #[default]
     Paper,
     /// u = c η / (h + η), c = sqrt(g (h + H)): mass conservation in the frame
     /// moving with the crest; v = 0.
     MassConsistent,
     /// The mass-consistent u with v = −y ∂u/∂x: divergence-free, and tangent
     /// to the surface in the frame moving with the crest (Serre's field).
+    /// The default.
+    #[default]
     DivergenceFree,
 }
 
@@ -208,11 +210,11 @@ pub enum SolitaryVelocity {
 #[serde(rename_all = "snake_case")]
 pub enum SolitaryProfile {
     /// k = sqrt(4 h³ / (3 H)): the first-order (Boussinesq) wave, the paper's.
-    #[default]
     FirstOrder,
     /// k = sqrt(4 h² (h + H) / (3 H)): the solitary wave of the Serre
     /// (Green–Naghdi) equations, wider by sqrt(1 + H/h), close to the
-    /// higher-order theories' width at large H/h.
+    /// higher-order theories' width at large H/h. The default.
+    #[default]
     Serre,
 }
 
@@ -367,6 +369,23 @@ pub struct Warning {
     pub key: String,
     /// What is doubtful and what to do about it.
     pub message: String,
+}
+
+crate::checkpoint::persist_fields!(Warning { key, message });
+
+impl crate::checkpoint::Persist for WallSide {
+    fn save(&self, e: &mut crate::checkpoint::Encoder) {
+        e.put(&(*self == WallSide::Right));
+    }
+    fn load(
+        d: &mut crate::checkpoint::Decoder<'_>,
+    ) -> Result<Self, crate::checkpoint::DecodeError> {
+        Ok(if d.get::<bool>()? {
+            WallSide::Right
+        } else {
+            WallSide::Left
+        })
+    }
 }
 
 impl fmt::Display for Warning {

@@ -231,11 +231,15 @@ fn a_run_writes_series_snapshots_and_summary() {
 
 #[test]
 fn the_wave_fit_reads_the_initial_wave_of_stretched_columns() {
-    // Columns stretched to h + η(x) put the top row on the wave, so the fit
-    // at t = 0 recovers H = 0.2 m, x0 = 1.5 m and the first-order width
-    // k = sqrt(4 h³ / (3 H)) = 0.4243 m from the interpolated surface.
+    // Columns stretched to h + η(x) (the default) put the top row on the
+    // wave, so the fit at t = 0 recovers H = 0.2 m, x0 = 1.5 m and the
+    // first-order width k = sqrt(4 h³ / (3 H)) = 0.4243 m from the
+    // interpolated surface.
     let dir = tempfile::tempdir().unwrap();
-    let s = scene(&["fluid.initial.columns=\"stretched\""]);
+    let s = scene(&[
+        "fluid.initial.columns=\"stretched\"",
+        "fluid.initial.profile=\"first_order\"",
+    ]);
     let out = run(
         &s,
         RunOptions {
@@ -534,4 +538,51 @@ fn an_invalid_scene_does_not_run() {
     .unwrap_err();
     assert!(matches!(err, RunError::Scene(_)), "{err:?}");
     assert!(err.to_string().contains("numerics.end_time"));
+}
+
+#[test]
+fn a_stored_run_reads_back_equal_and_only_for_its_build_and_scene() {
+    use mps_cases::run::scene_hash;
+    use mps_cases::stored::{load, store, StoredRun, FILE, SOURCE_FINGERPRINT};
+    let dir = tempfile::tempdir().unwrap();
+    let s = scene(&[]);
+    let output = run(
+        &s,
+        RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // Every probe kind, NaN-free or not, reads back bit for bit.
+    assert_eq!(output.probes.len(), 8);
+    let hash = scene_hash(&s);
+    let stored = StoredRun {
+        fingerprint: SOURCE_FINGERPRINT.to_string(),
+        scene_hash: hash.clone(),
+        output: Some(output.clone()),
+        error: None,
+        wall_s: 1.5,
+    };
+    store(dir.path(), &stored).unwrap();
+    assert_eq!(load(dir.path(), &hash), Some(stored.clone()));
+    // Another scene, another build, a changed byte: not reused.
+    let other = scene_hash(&scene(&["numerics.end_time=0.04"]));
+    assert_ne!(other, hash);
+    assert_eq!(load(dir.path(), &other), None);
+    let foreign = StoredRun {
+        fingerprint: "fnv1a64:0000000000000000".into(),
+        ..stored.clone()
+    };
+    store(dir.path(), &foreign).unwrap();
+    assert_eq!(load(dir.path(), &hash), None);
+    store(dir.path(), &stored).unwrap();
+    let path = dir.path().join(FILE);
+    let mut bytes = std::fs::read(&path).unwrap();
+    let k = bytes.len() / 2;
+    bytes[k] ^= 1;
+    std::fs::write(&path, &bytes).unwrap();
+    assert_eq!(load(dir.path(), &hash), None);
+    std::fs::write(&path, &bytes[..k]).unwrap();
+    assert_eq!(load(dir.path(), &hash), None);
 }

@@ -1,8 +1,9 @@
 //! Scene files: defaults, overrides, validation errors and warnings, build.
 
-use mps_cases::scene::{InitialCondition, SolitaryVelocity, COURANT_LIMIT};
+use mps_cases::scene::{InitialCondition, SolitaryProfile, SolitaryVelocity, COURANT_LIMIT};
 use mps_cases::{Scene, SceneError};
-use mps_core::{Kind, SourceTerm, TimeStep, Viscosity};
+use mps_core::geometry::ColumnFill;
+use mps_core::{Kind, Method, SourceTerm, TimeStep, Viscosity};
 
 /// A small solitary-wave scene that validates without warnings; tests change
 /// it with overrides.
@@ -45,18 +46,32 @@ fn defaults_are_filled_in() {
     assert_eq!(s.fluid.density, 1000.0);
     assert_eq!(s.fluid.gravity, 9.81);
     assert_eq!(s.numerics.method.surface_beta, 0.97);
+    // The consistent scheme's start (docs/method.md §6, §7.7).
     assert!(matches!(
         s.fluid.initial,
         InitialCondition::SolitaryWave {
-            velocity: SolitaryVelocity::Paper,
+            velocity: SolitaryVelocity::DivergenceFree,
+            profile: SolitaryProfile::Serre,
+            columns: ColumnFill::Stretched,
             ..
         }
     ));
     assert_eq!(s.numerics.method.viscosity, Viscosity::None);
-    // PPE defaults are mps-core's (not the derived Default of PpeOptions).
-    assert!(s.numerics.method.ppe.clamp_negative);
+    // The method defaults are mps-core's: the consistent scheme.
+    assert_eq!(
+        s.numerics.method,
+        Method {
+            time_step: s.numerics.method.time_step,
+            ..Method::default()
+        }
+    );
+    assert!(!s.numerics.method.ppe.clamp_negative);
+    assert!(s.numerics.method.ppe.is_exact() && s.numerics.method.initial_projection);
     assert_eq!(s.numerics.method.ppe.relaxation, 1.0);
-    assert_eq!(s.numerics.method.ppe.source, SourceTerm::NumberDensity);
+    assert_eq!(
+        s.numerics.method.ppe.source,
+        SourceTerm::Mixed { gamma: 0.2 }
+    );
     assert_eq!(s.output.sample_interval, 0.01);
     assert_eq!(s.output_dir(), std::path::Path::new("out/test"));
     // Δt_max = Cr l0 / sqrt(g (h + H)).
@@ -193,7 +208,7 @@ fn bad_overrides_are_errors_naming_the_key() {
     let before = s.clone();
     for (spec, needle) in [
         ("numerics.particle_spacin=0.01", "particle_spacin"),
-        ("numerics.ppe.source.gamma=0.1", "gamma"),
+        ("numerics.ppe.source.gama=0.1", "gama"),
         ("numerics.particle_spacing.x=1", "numerics.particle_spacing"),
         ("numerics.particle_spacing", "KEY=VALUE"),
         ("=3", "key"),
@@ -471,12 +486,18 @@ fn solitary_wave_velocities_follow_the_chosen_profile() {
         (
             SolitaryVelocity::Paper,
             first_order,
-            &["fluid.initial.velocity=paper"][..],
+            &[
+                "fluid.initial.velocity=paper",
+                "fluid.initial.profile=first_order",
+            ][..],
         ),
         (
             SolitaryVelocity::MassConsistent,
             first_order,
-            &["fluid.initial.velocity=mass_consistent"][..],
+            &[
+                "fluid.initial.velocity=mass_consistent",
+                "fluid.initial.profile=first_order",
+            ][..],
         ),
         (
             SolitaryVelocity::DivergenceFree,
@@ -671,8 +692,9 @@ fn a_spacing_too_fine_for_the_machine_is_refused_before_any_particle_is_built() 
     let s = with(&["numerics.particle_spacing=1e-6"]);
     let est = s.size_estimate();
     // 6 m × 0.4 m of still water and the wave's volume inside the tank,
-    // H k (tanh(3 m / k) + tanh(3 m / k)), k = sqrt(4 h³ / (3 H)), at 1e-6 m.
-    let k = (4.0 * 0.4f64.powi(3) / (3.0 * 0.12)).sqrt();
+    // H k (tanh(3 m / k) + tanh(3 m / k)), Serre's k = sqrt(4 h² (h + H) /
+    // (3 H)) (the default profile), at 1e-6 m.
+    let k = (4.0 * 0.4f64.powi(2) * (0.4 + 0.12) / (3.0 * 0.12)).sqrt();
     let want = (6.0 * 0.4 + 2.0 * 0.12 * k * (3.0 / k).tanh()) / 1e-12;
     assert!((est.fluid - want).abs() < 1e-9 * want, "{est:?}");
     match est.fits(1024.0_f64.powi(3), "test") {

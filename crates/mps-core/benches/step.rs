@@ -25,7 +25,8 @@
 //! solve from the main thread instead, to show what that costs.
 //!
 //! Throughput is per particle, so criterion prints particles per second.
-//! Each tank is 2:1, walls 1.2 × depth high, `SolverConfig::water` defaults,
+//! Each tank is 2:1, walls 1.2 × depth high, `SolverConfig::water` with the
+//! paper's scheme (`Method::with_paper_scheme`, Jacobi-PCG),
 //! settled for `SETTLE` steps from the initial lattice. Fixtures are built
 //! lazily, so a filter (`cargo bench --bench step -- step/2k`) only settles
 //! the tanks it needs.
@@ -67,6 +68,7 @@ impl Fixture {
         let depth = 0.5;
         let l0 = depth / per_depth as f64;
         let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
+        cfg.method = cfg.method.with_paper_scheme();
         cfg.ppe.solver = JACOBI;
         let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
         let p = still_water_tank(2.0 * depth, depth, 1.2 * depth, l0, layers);

@@ -4,8 +4,7 @@
 //! fixed Δt 1.0, 0.5 and 0.2 ms (`TimeStep::Fixed`); end time 0.3 s; the
 //! classic kernel (`Kernel::Koshizuka1996`) with r_e = 3.1 l0 for the
 //! Laplacian and 2.1 l0 for number density and gradient. Everything else is
-//! `SolverConfig::water` (`docs/method.md` §3.3 number-density source, Koshizuka
-//! collision, inviscid, negative pressures clamped), CG to 1e-8.
+//! `SolverConfig::water` (Koshizuka collision, inviscid), CG to 1e-8.
 //!
 //! ```text
 //! cargo run --release -p mps-core --example dam_break -- \
@@ -13,9 +12,11 @@
 //!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both]
 //! ```
 //!
-//! `--scheme consistent` is `Method::with_consistent_scheme` (the exact
-//! projection with advective shifting, `docs/method.md` §7.7); `paper` (the
-//! default) is the approximate projection above.
+//! `--scheme consistent` (the default) is `Method::with_consistent_scheme`,
+//! the solver's default (the exact projection with advective shifting,
+//! `docs/method.md` §7.7); `paper` is `Method::with_paper_scheme` (the
+//! approximate projection, number-density source, negative pressures
+//! clamped, `docs/method.md` §3.3).
 //!
 //! Prints one table row per run: particles (walls and dummies included),
 //! steps done, µs per particle-step (wall time of `Simulation::step` ÷
@@ -51,10 +52,11 @@ fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme) -> Simulatio
         max_iterations: 10_000,
         preconditioner: pre,
     };
-    if scheme == Scheme::Consistent {
-        // The water starts at rest: the initial projection has nothing to do.
-        cfg.method = cfg.method.with_consistent_scheme();
-    }
+    // The water starts at rest: the initial projection has nothing to do.
+    cfg.method = match scheme {
+        Scheme::Paper => cfg.method.with_paper_scheme(),
+        _ => cfg.method.with_consistent_scheme(),
+    };
     cfg.bounds = Some(Bounds {
         min: [-0.1, -0.1],
         max: [1.1, 2.0],
@@ -149,7 +151,7 @@ enum PreconditionerArg {
 enum Scheme {
     /// The approximate projection with the number-density source (the paper's).
     Paper,
-    /// The exact projection with advective shifting.
+    /// The exact projection with advective shifting (the solver's default).
     Consistent,
     /// Both, one after the other.
     Both,
@@ -171,7 +173,7 @@ struct Args {
     #[arg(long, default_value_t = 0.3)]
     end: f64,
     /// Scheme.
-    #[arg(long, value_enum, default_value = "paper")]
+    #[arg(long, value_enum, default_value = "consistent")]
     scheme: Scheme,
 }
 

@@ -12,8 +12,9 @@
 //! ```
 //!
 //! Every tank is 2:1 (width = 2 × depth), walls 1.2 × depth high, with the
-//! dummy layers `dummy_layers_for(r_e)` and `SolverConfig::water` defaults
-//! (quartic spline, r_e = 3.1 l0, CG at 1e-8 with the default multigrid
+//! dummy layers `dummy_layers_for(r_e)` and `SolverConfig::water` with the
+//! paper's scheme (`Method::with_paper_scheme`: quartic spline, r_e = 3.1 l0,
+//! no shifting, CG at 1e-8 with the default multigrid
 //! preconditioner unless `--preconditioner jacobi`, warm start). The first
 //! `--settle` steps from the initial lattice are run but not measured.
 //! `--solver`, `--preconditioner` and `--tolerance` change only
@@ -49,6 +50,7 @@ fn tank(per_depth: usize, pr: Protocol) -> Simulation {
     let depth = 0.5;
     let l0 = depth / per_depth as f64;
     let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
+    cfg.method = cfg.method.with_paper_scheme();
     cfg.ppe.solver = pr.solver;
     if let Some(projection) = pr.projection {
         cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };

@@ -25,6 +25,7 @@ fn main() {
     let (width, depth) = (1.0, 0.5);
     let l0 = depth / per_depth;
     let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
+    cfg.method = cfg.method.with_paper_scheme();
     cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
     let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
     let p = still_water_tank(width, depth, 1.4 * depth, l0, layers);

@@ -119,11 +119,12 @@ impl Tank {
 #[serde(rename_all = "snake_case")]
 pub enum ColumnFill {
     /// The square lattice: rows at y = k l0 ≤ top, so a sloping surface
-    /// becomes a staircase up to l0 below it.
-    #[default]
+    /// becomes a staircase up to l0 below it. The paper's.
     Lattice,
     /// round(top / l0) rows spaced evenly, the top row at the surface: the
-    /// vertical spacing is within l0 / (2 round(top / l0)) of l0.
+    /// vertical spacing is within l0 / (2 round(top / l0)) of l0. The
+    /// default (the consistent scheme's start, method §6).
+    #[default]
     Stretched,
     /// Rows spaced evenly with the top row at the surface, as `Stretched`,
     /// but as many as keep the running total of particles the nearest whole

@@ -27,12 +27,15 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The configurations checked: the default solver with either source,
-/// each preconditioner, and the consistent scheme (the exact projection
-/// with advective shifting and the initial projection, `docs/method.md` §7.7).
+/// The configurations checked: the paper's scheme with either source and
+/// each preconditioner, and the default, the consistent scheme (the exact
+/// projection with advective shifting and the initial projection,
+/// `docs/method.md` §7.7).
 fn cases() -> Vec<(&'static str, SolverConfig)> {
     let l0 = 0.5 / 12.0;
-    let base = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
+    let default = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
+    let mut base = default;
+    base.method = base.method.with_paper_scheme();
     let with = |f: &dyn Fn(&mut SolverConfig)| {
         let mut cfg = base;
         f(&mut cfg);
@@ -44,7 +47,7 @@ fn cases() -> Vec<(&'static str, SolverConfig)> {
         preconditioner: pre,
     };
     vec![
-        ("default", base),
+        ("paper scheme", base),
         (
             "mixed source",
             with(&|c| c.ppe.source = SourceTerm::Mixed { gamma: 0.2 }),
@@ -64,10 +67,7 @@ fn cases() -> Vec<(&'static str, SolverConfig)> {
                 c.ppe.solver = solver(Preconditioner::SmoothedAggregation);
             }),
         ),
-        (
-            "consistent scheme",
-            with(&|c| c.method = c.method.with_consistent_scheme()),
-        ),
+        ("default (the consistent scheme)", default),
     ]
 }
 

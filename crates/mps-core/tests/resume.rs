@@ -32,6 +32,7 @@ fn config_consistent() -> SolverConfig {
 
 fn config(exact: bool) -> SolverConfig {
     let mut cfg = SolverConfig::water(L0, 0.1 * L0 / (9.81 * DEPTH).sqrt());
+    cfg.method = cfg.method.with_paper_scheme();
     cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
     if exact {
         cfg.ppe.projection = Projection::exact();

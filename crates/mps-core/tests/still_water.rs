@@ -23,6 +23,7 @@ struct Outcome {
 
 fn config(l0: f64) -> SolverConfig {
     let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * DEPTH).sqrt());
+    cfg.method = cfg.method.with_paper_scheme();
     cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
     cfg.bounds = Some(Bounds {
         min: [-0.2, -0.2],

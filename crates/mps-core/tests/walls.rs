@@ -29,6 +29,7 @@ fn fire_at_bed(walls: Option<TankWalls>) -> (f64, usize, Vec2) {
     );
     tank.add_walls(&mut p);
     let mut cfg = SolverConfig::water(L0, 1e-4);
+    cfg.method = cfg.method.with_paper_scheme();
     cfg.time_step = TimeStep::Fixed {
         dt: 1e-4,
         max_courant: 0.5,
@@ -93,6 +94,7 @@ fn tank_faces_put_back_a_particle_found_behind_them() {
     p.push(Vec2::new(10.3 * L0, 2.0 * L0), Vec2::zeros(), Kind::Fluid);
     tank.add_walls(&mut p);
     let mut cfg = SolverConfig::water(L0, 1e-4);
+    cfg.method = cfg.method.with_paper_scheme();
     cfg.gravity = 0.0;
     cfg.walls = Some(TankWalls::new(0.0, 10.0 * L0, 0.0));
     let mut sim = Simulation::new(p, cfg).unwrap();

@@ -1,4 +1,4 @@
-//! `cargo run --release -p mps-verify [-- --quick] [--jobs N] [--reports DIR]`:
+//! `cargo run --release -p mps-verify [-- --quick] [--jobs N] [--reports DIR] [--resume]`:
 //! runs the validation suite and writes the reports.
 
 use clap::Parser;
@@ -22,6 +22,12 @@ struct Args {
     /// do not depend on it). Default: the cores available.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     jobs: Option<u64>,
+    /// Reuse the runs a previous suite of this same build finished in the
+    /// work directory (same scene, same solver sources) instead of running
+    /// them again: a suite that was stopped continues where it was. Runs
+    /// observed during their steps (still water) always run.
+    #[arg(long)]
+    resume: bool,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -53,6 +59,7 @@ fn main() -> anyhow::Result<()> {
         Box::new(move |s| eprintln!("{:7.1} s  {s}", start.elapsed().as_secs_f64())),
         jobs,
     );
+    suite.resume = args.resume;
     let h = run_all(&mut suite)?;
     println!("{}", h.render());
     println!("reports written to {}", reports.display());

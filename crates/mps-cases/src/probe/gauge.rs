@@ -86,6 +86,11 @@ struct Peak {
 }
 
 persist_fields!(Peak { before, at, after });
+persist_fields!(GaugeMax {
+    x,
+    max_eta,
+    time_of_max
+});
 
 impl Peak {
     /// Folds the value `now` (t, η), which follows `last`, into `peak`:

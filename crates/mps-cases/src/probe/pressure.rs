@@ -112,6 +112,13 @@ pub struct PressureSample {
 }
 
 persist_fields!(PressureSample { time, pressure });
+persist_fields!(PressureAverage {
+    from,
+    to,
+    covered,
+    mean_pa,
+    over_hydrostatic
+});
 
 impl Row for PressureSample {
     fn values(&self) -> Vec<f64> {

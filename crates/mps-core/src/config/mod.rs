@@ -17,7 +17,9 @@ pub use step::{Bounds, Collision, TankWalls, TimeStep, Viscosity};
 
 /// The method choices of a run, apart from the fluid, the spacing and the
 /// domain: what a scene's `[numerics]` table chooses (it embeds this struct
-/// with `#[serde(flatten)]`). Every field has a default, here and only here.
+/// with `#[serde(flatten)]`). Every field has a default, here and only here:
+/// the consistent scheme (`docs/method.md` §7.7). [`Method::paper`] is the
+/// paper's scheme, kept for reproducing it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Method {
@@ -38,9 +40,10 @@ pub struct Method {
     /// Time-step rule. Default adaptive, Cr = 0.1 (method §3.6), Δt_max
     /// left to the caller (a scene derives it), viscous coefficient 0.125.
     pub time_step: TimeStep,
-    /// Pressure solve. Default: number-density source (method §3.3), CG
-    /// preconditioned by smoothed-aggregation multigrid, tolerance 1e-8,
-    /// negative pressures clamped, relaxation 1, no compressibility.
+    /// Pressure solve. Default [`PpeOptions::default`]: the exact
+    /// projection (method §4) with the mixed source γ = 0.2, negative
+    /// pressures kept, CG preconditioned by smoothed-aggregation multigrid,
+    /// tolerance 1e-8.
     pub ppe: PpeOptions,
     /// Pressure-gradient form. Default `"minimum_value"` (method §2.4).
     pub gradient: GradientForm,
@@ -51,19 +54,21 @@ pub struct Method {
     /// Neighbour-list skin, in units of l0: lists are rebuilt once a particle
     /// has moved half of it. Default 0.2.
     pub skin: f64,
-    /// Particle shifting after the correction. Default `{ kind = "none" }`
-    /// (method §3.8).
+    /// Particle shifting after the correction. Default `{ kind =
+    /// "advective" }` with its defaults (method §3.8).
     pub shifting: Shifting,
     /// Project the initial velocity once onto the fields the exact
     /// projection's divergence calls free of divergence, before the first
-    /// step (method §6). Default false; needs the exact projection.
+    /// step (method §6). Default true; needs the exact projection.
     pub initial_projection: bool,
 }
 
 impl Default for Method {
-    /// Quartic spline, r_e = 3.1 l0, inviscid, β = 0.97, Koshizuka (1998)
-    /// collision, adaptive Δt at Cr = 0.1 (Δt_max not set), multigrid-PCG,
-    /// minimum-value gradient, skin 0.2 l0.
+    /// The consistent scheme (method §7.7): quartic spline, r_e = 3.1 l0,
+    /// inviscid, β = 0.97, Koshizuka (1998) collision, adaptive Δt at
+    /// Cr = 0.1 (Δt_max not set), the exact projection of
+    /// [`PpeOptions::default`], advective shifting, the initial projection,
+    /// skin 0.2 l0.
     fn default() -> Self {
         Self {
             kernel: Kernel::QuarticSpline,
@@ -76,29 +81,51 @@ impl Default for Method {
             gradient: GradientForm::MinimumValue,
             gradient_correction: false,
             skin: 0.2,
-            shifting: Shifting::None,
-            initial_projection: false,
+            shifting: Shifting::advective(),
+            initial_projection: true,
         }
     }
 }
 
 impl Method {
-    /// These choices with the consistent scheme's pressure solve, shifting
-    /// and start (`docs/method.md` §7.7): the exact projection (§4) with
-    /// the mixed source γ = 0.2 and negative pressures kept, advective
-    /// shifting with its defaults (§3.8), and the initial projection (§6).
-    /// The rest (kernel, radii, time step, ...) is kept; a solitary wave's
-    /// initial-state options belong to its scene.
-    pub fn with_consistent_scheme(self) -> Self {
+    /// The paper's scheme (method §3): [`Method::default`] with the
+    /// approximate projection and its number-density source, negative
+    /// pressures clamped ([`PpeOptions::paper`]), no shifting and no initial
+    /// projection.
+    pub fn paper() -> Self {
+        Self::default().with_paper_scheme()
+    }
+
+    /// These choices with the paper's pressure solve, no shifting and no
+    /// initial projection; the rest (kernel, radii, time step, ...) kept.
+    pub fn with_paper_scheme(self) -> Self {
         Self {
             ppe: PpeOptions {
-                source: ppe::SourceTerm::Mixed { gamma: 0.2 },
-                projection: ppe::Projection::exact(),
-                clamp_negative: false,
-                ..self.ppe
+                solver: self.ppe.solver,
+                ..PpeOptions::paper()
             },
-            shifting: Shifting::advective(),
-            initial_projection: true,
+            shifting: Shifting::None,
+            initial_projection: false,
+            ..self
+        }
+    }
+
+    /// These choices with the consistent scheme's pressure solve, shifting
+    /// and start, those of [`Method::default`] (`docs/method.md` §7.7): the
+    /// exact projection (§4) with the mixed source γ = 0.2 and negative
+    /// pressures kept, advective shifting with its defaults (§3.8), and the
+    /// initial projection (§6). The rest (kernel, radii, time step, the
+    /// linear solver, ...) is kept; a solitary wave's initial-state options
+    /// belong to its scene.
+    pub fn with_consistent_scheme(self) -> Self {
+        let consistent = Self::default();
+        Self {
+            ppe: PpeOptions {
+                solver: self.ppe.solver,
+                ..consistent.ppe
+            },
+            shifting: consistent.shifting,
+            initial_projection: consistent.initial_projection,
             ..self
         }
     }
@@ -336,10 +363,37 @@ mod tests {
     }
 
     #[test]
+    fn the_default_is_the_consistent_scheme_and_the_paper_scheme_is_a_choice() {
+        let default = Method::default();
+        assert_eq!(
+            default,
+            default.with_paper_scheme().with_consistent_scheme()
+        );
+        assert!(default.ppe.is_exact() && default.initial_projection);
+        assert_ne!(default.shifting, Shifting::None);
+        let paper = Method::paper();
+        assert!(!paper.ppe.is_exact() && !paper.initial_projection);
+        assert_eq!(paper.ppe.source, SourceTerm::NumberDensity);
+        assert_eq!(paper.shifting, Shifting::None);
+        for method in [default, paper] {
+            let cfg = SolverConfig {
+                method: Method {
+                    time_step: TimeStep::adaptive(1e-3),
+                    ..method
+                },
+                ..SolverConfig::water(0.01, 1e-3)
+            };
+            assert_eq!(cfg.validate().map(|_| ()).map_err(|e| e.field), Ok(()));
+        }
+    }
+
+    #[test]
     fn exact_projection_refuses_what_would_undo_it() {
         let mut cfg = SolverConfig::water(0.01, 1e-3);
-        cfg.ppe.projection = Projection::exact();
+        cfg.method = cfg.method.with_paper_scheme();
         let field = |cfg: &SolverConfig| cfg.validate().map(|_| ()).map_err(|e| e.field);
+        assert_eq!(field(&cfg), Ok(()));
+        cfg.ppe.projection = Projection::exact();
         assert_eq!(field(&cfg), Err("ppe.source".into()));
         cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
         assert_eq!(field(&cfg), Err("ppe.clamp_negative".into()));

@@ -5,11 +5,11 @@ use super::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// The right-hand side S of the PPE.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SourceTerm {
-    /// S = −(ρ / Δt²)(n* − n0) / n0 (`docs/method.md` §3.3; Koshizuka & Oka 1996).
-    #[default]
+    /// S = −(ρ / Δt²)(n* − n0) / n0 (`docs/method.md` §3.3; Koshizuka & Oka
+    /// 1996): the paper's.
     NumberDensity,
     /// S = (ρ / Δt) ∇·u* − γ (ρ / Δt²)(n^k − n0) / n0: the velocity
     /// divergence at r*, plus a weighted density term with the number
@@ -24,7 +24,7 @@ pub enum SourceTerm {
 }
 
 /// Which operator the pressure solve inverts, and where p = 0 is imposed.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Projection {
     /// Method §3.3: the MPS Laplacian of §2.4, p = 0 on the particles flagged
@@ -32,8 +32,7 @@ pub enum Projection {
     /// [`crate::config::Method::gradient`] in the correction. The Laplacian is
     /// not the divergence of that gradient, so the projection is approximate,
     /// and a lattice of still water is not at rest in it: its top rows fall
-    /// (reports/still_water.md).
-    #[default]
+    /// (reports/still_water.md). The paper's.
     Approximate,
     /// The divergence D of §2.4 (method §4.1), corrected to be exact for linear
     /// velocity fields, and its negative adjoint G = −Dᵀ:
@@ -85,7 +84,7 @@ pub enum Projection {
         #[serde(default = "default_stabilisation")]
         stabilisation: f64,
         /// The number density the compression-only term measures a
-        /// compression from (method §4.4). Default the lattice's n0.
+        /// compression from (method §4.4). Default `"initial_and_shifts"`.
         #[serde(default)]
         density_reference: DensityReference,
         /// Which excess over that reference the term expands (method §4.4).
@@ -118,7 +117,6 @@ pub enum DensityExcess {
 #[serde(rename_all = "snake_case")]
 pub enum DensityReference {
     /// n^k > n0, the lattice's number density.
-    #[default]
     Lattice,
     /// n^k > max(n0, n_i(0)), n_i(0) the particle's number density at the
     /// start of the run: a start that is denser than the lattice in places
@@ -128,7 +126,10 @@ pub enum DensityReference {
     /// As [`DensityReference::Initial`], plus every change of the
     /// particle's number density that shifting (method §3.8) made: a shift
     /// only moves the points the fields are sampled at, so the density it
-    /// leaves is not a compression to answer.
+    /// leaves is not a compression to answer. The default: the one of the
+    /// three that holds the solitary wave's height within 0.5 % at every
+    /// spacing tried (method §7.7).
+    #[default]
     InitialAndShifts,
 }
 
@@ -141,8 +142,8 @@ impl Projection {
     pub fn exact() -> Self {
         Projection::Exact {
             stabilisation: default_stabilisation(),
-            density_reference: DensityReference::Lattice,
-            density_excess: DensityExcess::Particle,
+            density_reference: DensityReference::default(),
+            density_excess: DensityExcess::default(),
         }
     }
 }
@@ -252,62 +253,63 @@ impl LinearSolver {
     }
 }
 
-/// Options of the pressure solve.
+/// Options of the pressure solve. A field left out of the `ppe` table takes
+/// its value from [`PpeOptions::default`], the consistent scheme's
+/// (method §7.7); [`PpeOptions::paper`] is the paper's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct PpeOptions {
-    /// Right-hand side. Default [`SourceTerm::NumberDensity`] (method §3.3).
-    #[serde(default)]
+    /// Right-hand side. Default the mixed source with γ = 0.2 (method §4.4).
     pub source: SourceTerm,
     /// Linear solver. Default CG preconditioned by smoothed-aggregation
     /// multigrid, tolerance 1e-8.
-    #[serde(default)]
     pub solver: LinearSolver,
     /// Set negative pressures to zero after the solve (the usual MPS
-    /// choice: negative pressure pulls particles into clumps). Default true.
-    #[serde(default = "yes")]
+    /// choice with the approximate projection: negative pressure pulls
+    /// particles into clumps). Default false (the exact projection needs it).
     pub clamp_negative: bool,
     /// Relaxation factor applied to the density term of the source,
     /// dimensionless, in (0, 1]; 1 is method §3.3 as written. Default 1.
-    #[serde(default = "one")]
     pub relaxation: f64,
     /// Artificial compressibility α, Pa⁻¹ (Ikeda et al. 2001): the PPE
     /// becomes ∇²p − (ρ/Δt²) α p = S. Default 0.
-    #[serde(default)]
     pub compressibility: f64,
     /// Approximate (method §3) or exact projection (method §4). Default
-    /// approximate. The exact one needs the mixed source, `clamp_negative =
-    /// false`, no compressibility and no gradient correction; it does not
-    /// use [`crate::config::Method::gradient`].
-    #[serde(default)]
+    /// [`Projection::exact`]. The exact one needs the mixed source,
+    /// `clamp_negative = false`, no compressibility and no gradient
+    /// correction; it does not use [`crate::config::Method::gradient`].
     pub projection: Projection,
 }
 
-fn one() -> f64 {
-    1.0
-}
-
-fn yes() -> bool {
-    true
-}
-
 impl Default for PpeOptions {
-    /// The same values as the serde defaults: the number-density source,
-    /// multigrid-PCG at 1e-8, negative pressures clamped, relaxation 1, no
-    /// compressibility, the approximate projection.
+    /// The consistent scheme's solve (method §4, §7.7): the exact projection
+    /// with its defaults, the mixed source γ = 0.2, negative pressures
+    /// kept, multigrid-PCG at 1e-8, relaxation 1, no compressibility.
     fn default() -> Self {
         Self {
-            source: SourceTerm::default(),
+            source: SourceTerm::Mixed { gamma: 0.2 },
             solver: LinearSolver::default(),
-            clamp_negative: true,
+            clamp_negative: false,
             relaxation: 1.0,
             compressibility: 0.0,
-            projection: Projection::Approximate,
+            projection: Projection::exact(),
         }
     }
 }
 
 impl PpeOptions {
+    /// The paper's solve (method §3.3): the approximate projection, the
+    /// number-density source, negative pressures clamped; the solver as
+    /// [`PpeOptions::default`].
+    pub fn paper() -> Self {
+        Self {
+            source: SourceTerm::NumberDensity,
+            clamp_negative: true,
+            projection: Projection::Approximate,
+            ..Self::default()
+        }
+    }
+
     /// Checks every option, and that the exact projection gets what it
     /// needs (method §4); field names are relative to the `ppe` table.
     pub fn validate(&self) -> Result<(), ConfigError> {

@@ -217,7 +217,7 @@ impl Default for ApproximateProjection {
     /// number-density source, relaxation 1, no compressibility, the
     /// minimum-value gradient without correction.
     fn default() -> Self {
-        let ppe = PpeOptions::default();
+        let ppe = PpeOptions::paper();
         Self::new(
             ppe.source,
             ppe.relaxation,

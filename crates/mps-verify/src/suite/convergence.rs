@@ -109,8 +109,8 @@ fn specs_at(s: f64) -> anyhow::Result<[RunSpec; 2]> {
     Ok([
         RunSpec::new(
             format!("conv_runup_{tag}"),
-            scenes::RUNUP,
-            runup::overrides(STUDY_RATIO, s)?,
+            scenes::RUNUP_LONG,
+            runup::Tank::Long.overrides(STUDY_RATIO, s, runup::Scheme::Default)?,
         ),
         RunSpec::new(
             format!("conv_channel_{tag}"),
@@ -231,11 +231,12 @@ pub fn render(
     let mut page = String::from("# Convergence\n\n");
     page.push_str(&format!(
         "**Compared:** the same observables at spacings {} m (ratio {}): the maximum run-up at H/h = {STUDY_RATIO} \
-         (laboratory R/h = {}) and the channel wave at t = 1 s, as the position x0 and height A of the sech² wave fitted to its \
+         in the long tank (docs/method.md §7.5; laboratory R/h = {}) and the channel wave at t = 1 s, as the position x0 and height A of the sech² wave fitted to its \
          surface (docs/method.md §8.5; theory: x0 = {} m, A = {} m). \
          Observed order p = ln((f1 − f2)/(f2 − f3)) / ln r; Richardson estimate f3 + (f3 − f2)/(r^p − 1); \
-         GCI of the finest grid with Fs = 1.25 (Roache 1998; Celik et al. 2008; docs/method.md §9). Settings as in the run-up and channel pages. \
-         A single run is uncertain by its round-off spread (run-up page: R/h from three PPE solver variants); {}\n\n",
+         GCI of the finest grid with Fs = 1.25 (Roache 1998; Celik et al. 2008; docs/method.md §9). The solver's default scheme (docs/method.md §7.7), otherwise as in the run-up and channel pages. \
+         A single run is uncertain by its round-off spread (run-up page: R/h from three PPE solver variants, measured with the paper's \
+         scheme in the 3 m tank, the one run-up spread the suite measures); {}\n\n",
         sp.iter().map(|s| sig(*s, 3)).collect::<Vec<_>>().join(", "),
         sig(r.ratio, 3),
         r.lab_runup,

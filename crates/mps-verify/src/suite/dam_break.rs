@@ -240,8 +240,9 @@ pub fn render(r: &DamBreakResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
          measurements of Martin & Moyce (1952) for a column of height 2 L; the model is interpolated in time to each \
          measured T (docs/method.md §9) and its error given as the RMSE of Z and the mean bias (model − data). \
          L = {} m, column height {} m, tank {} m (Z = {} at the right wall), spacing l0 = {} m ({} × {} particles in \
-         the column), inviscid, mixed PPE source γ = 0.2 (the scene's; with the number-density source a particle \
-         breaks through the bed, docs/method.md §7.4).\n\n\
+         the column), inviscid, the solver's default scheme (docs/method.md §7.7: the exact projection with the mixed \
+         source γ = 0.2 and shifting; with the paper's number-density source a particle breaks through the bed, \
+         docs/method.md §7.4).\n\n\
          **What the front is:** the `surge_front` probe (docs/method.md §8) gives the largest x of the main fluid body \
          (fluid particles linked closer than 1.5 l0, the largest group): particles thrown ahead of the surge and \
          detached from it do not count, and it is a particle centre, half a spacing ({} L) behind the edge of the \

@@ -18,6 +18,7 @@ pub mod tradeoff;
 use anyhow::Context as _;
 use mps_cases::run::{run, RunError, RunOptions, RunOutput, StepObserver, Summary};
 use mps_cases::scene::available_memory;
+use mps_cases::stored::{self, StoredRun};
 use mps_cases::study;
 use mps_cases::Scene;
 use std::path::{Path, PathBuf};
@@ -173,6 +174,10 @@ pub struct Suite {
     pub cache: std::collections::HashMap<String, (Vec<String>, Outcome)>,
     /// How many planned runs [`run_all`] executes at once.
     pub jobs: usize,
+    /// Reuse a run's stored output ([`mps_cases::stored`]) when this build
+    /// stored it for the same scene, instead of running it again (runs
+    /// observed during their steps always run). Default false.
+    pub resume: bool,
     /// Whether the planned runs have been executed: from then on a
     /// [`Suite::run`] outside the plan is an error, so a page and its plan
     /// cannot drift apart.
@@ -263,6 +268,7 @@ impl Suite {
             log,
             cache: Default::default(),
             jobs,
+            resume: false,
             prefetched: false,
         }
     }
@@ -304,6 +310,12 @@ impl Suite {
     /// line per finished run.
     pub fn prefetch(&mut self, specs: &[RunSpec]) -> anyhow::Result<()> {
         let mut todo: Vec<(&RunSpec, Vec<String>, f64, f64)> = Vec::new();
+        // The physics of each run to do ([`physics_hash`]), and the runs
+        // whose physics one of them already has: (label, settings, the
+        // label that runs it). Two pages that plan the same run under two
+        // labels share it.
+        let mut physics: Vec<Option<String>> = Vec::new();
+        let mut shared: Vec<(String, Vec<String>, String)> = Vec::new();
         for spec in specs {
             let all = settings(&spec.label, &spec.overrides);
             // A run planned twice (or done already) runs once, if it is
@@ -312,7 +324,8 @@ impl Suite {
                 .cache
                 .get(&spec.label)
                 .map(|c| &c.0)
-                .or_else(|| todo.iter().find(|t| t.0.label == spec.label).map(|t| &t.1));
+                .or_else(|| todo.iter().find(|t| t.0.label == spec.label).map(|t| &t.1))
+                .or_else(|| shared.iter().find(|t| t.0 == spec.label).map(|t| &t.1));
             if let Some(ov) = earlier {
                 anyhow::ensure!(
                     ov == &all,
@@ -322,10 +335,20 @@ impl Suite {
                 continue;
             }
             // A scene that does not load is refused when it runs.
-            let size = Scene::from_toml_str_with(spec.base, &all, None)
+            let scene = Scene::from_toml_str_with(spec.base, &all, None).ok();
+            let key = scene.as_ref().map(physics_hash);
+            let runs_it = key
+                .as_ref()
+                .and_then(|key| physics.iter().position(|p| p.as_ref() == Some(key)));
+            if let Some(k) = runs_it {
+                shared.push((spec.label.clone(), all, todo[k].0.label.clone()));
+                continue;
+            }
+            let size = scene
                 .map(|s| s.size_estimate())
                 .map_or((0.0, 0.0), |e| (e.particle_steps(), e.bytes));
             todo.push((spec, all, size.0, size.1));
+            physics.push(key);
         }
         // The longest first, so that the last to finish are short.
         todo.sort_by(|a, b| b.2.total_cmp(&a.2));
@@ -337,9 +360,10 @@ impl Suite {
         let threads = study::threads_per_job(jobs);
         let (n, name) = (todo.len(), self.profile.name);
         (self.log)(&format!(
-            "[{name}] {n} planned runs, {jobs} at a time, {threads} thread(s) each"
+            "[{name}] {n} planned runs ({} more share one of them), {jobs} at a time, {threads} thread(s) each",
+            shared.len()
         ));
-        let work = self.work.clone();
+        let (work, resume) = (self.work.clone(), self.resume);
         let (todo, cache, log) = (&todo, &mut self.cache, &mut self.log);
         let mut finished = 0;
         study::execute(
@@ -351,7 +375,7 @@ impl Suite {
                     .num_threads(threads)
                     .build()
                     .context("starting a run's thread pool")?;
-                pool.install(|| execute_run(&work, &spec.label, spec.base, all, None))
+                pool.install(|| execute_run(&work, &spec.label, spec.base, all, None, resume))
             },
             |k, outcome, _| {
                 let o = outcome?;
@@ -364,6 +388,11 @@ impl Suite {
                 anyhow::Ok(())
             },
         )?;
+        for (label, all, runs_it) in shared {
+            let mut o = self.cache[&runs_it].1.clone();
+            o.label = label.clone();
+            self.cache.insert(label, (all, o));
+        }
         self.prefetched = true;
         Ok(())
     }
@@ -396,7 +425,7 @@ impl Suite {
         observer: Option<StepObserver<'_>>,
     ) -> anyhow::Result<Outcome> {
         (self.log)(&format!("[{}] {label}", self.profile.name));
-        execute_run(&self.work, label, base, all, observer)
+        execute_run(&self.work, label, base, all, observer, self.resume)
     }
 
     /// Path of a report file.
@@ -406,13 +435,17 @@ impl Suite {
 }
 
 /// Runs one scene as `label` into `work/label`: a run that stops is an
-/// [`Outcome`] with its reason, a failure to write outputs an error.
+/// [`Outcome`] with its reason, a failure to write outputs an error. An
+/// unobserved run stores its outcome there ([`mps_cases::stored`]); with
+/// `resume`, one this build stored for the same scene is read back instead
+/// of run.
 fn execute_run(
     work: &Path,
     label: &str,
     base: &str,
     all: &[String],
     observer: Option<StepObserver<'_>>,
+    resume: bool,
 ) -> anyhow::Result<Outcome> {
     let dir = work.join(label);
     let start = Instant::now();
@@ -433,6 +466,13 @@ fn execute_run(
             ))
         }
     };
+    let scene_hash = mps_cases::run::scene_hash(&scene);
+    let observed = observer.is_some();
+    if resume && !observed {
+        if let Some(s) = stored::load(&dir, &scene_hash) {
+            return Ok(outcome(s.output, s.error, s.wall_s));
+        }
+    }
     let result = run(
         &scene,
         RunOptions {
@@ -442,20 +482,32 @@ fn execute_run(
         },
     );
     let wall_s = start.elapsed().as_secs_f64();
-    match result {
-        Ok(output) => Ok(outcome(Some(output), None, wall_s)),
+    let o = match result {
+        Ok(output) => outcome(Some(output), None, wall_s),
         Err(e @ RunError::Step { .. }) => {
             let error = e.to_string();
             let RunError::Step { output, .. } = e else {
                 unreachable!("matched as a failed step")
             };
-            Ok(outcome(Some(*output), Some(error), wall_s))
+            outcome(Some(*output), Some(error), wall_s)
         }
         Err(e @ (RunError::Scene(_) | RunError::Config { .. })) => {
-            Ok(outcome(None, Some(e.to_string()), wall_s))
+            return Ok(outcome(None, Some(e.to_string()), wall_s))
         }
-        Err(e) => Err(e).with_context(|| format!("run `{label}`")),
+        Err(e) => return Err(e).with_context(|| format!("run `{label}`")),
+    };
+    if !observed {
+        let s = StoredRun {
+            fingerprint: stored::SOURCE_FINGERPRINT.to_string(),
+            scene_hash,
+            output: o.output.clone(),
+            error: o.error.clone(),
+            wall_s,
+        };
+        stored::store(&dir, &s)
+            .with_context(|| format!("run `{label}`: storing its output in {}", dir.display()))?;
     }
+    Ok(o)
 }
 
 /// How many of runs needing `bytes` (largest first) can run at once,
@@ -475,6 +527,15 @@ fn jobs_that_fit(jobs: usize, mut bytes: Vec<f64>, available: Option<f64>) -> us
 }
 
 /// The settings of a run labelled `label`: its name, then `overrides`.
+/// What a run computes: the hash of its resolved scene without its name
+/// (the suite names a run by its label) and without what
+/// [`mps_cases::run::scene_hash`] leaves out.
+fn physics_hash(scene: &Scene) -> String {
+    let mut s = scene.clone();
+    s.name = String::new();
+    mps_cases::run::scene_hash(&s)
+}
+
 fn settings(label: &str, overrides: &[String]) -> Vec<String> {
     let mut all = vec![format!("name=\"{label}\"")];
     all.extend_from_slice(overrides);
@@ -622,12 +683,14 @@ fn write_index(
     }
     s.push_str(
         "## Tuned coefficients, in plain words\n\n\
-         - PPE source: the number-density source of docs/method.md §3.3 everywhere (the solver default) except the dam break, which uses the mixed source of \
-         Tanaka & Masunaga (2010) with γ = 0.2 (with the default a particle breaks through the bed, docs/method.md §7.4). That source \
-         gives quieter still water but slows the solitary wave and lowers the run-up; both are measured (still-water and speed–accuracy pages). \
-         No relaxation factor and no artificial compressibility.\n\
+         - Scheme: the solver's default, the consistent scheme of docs/method.md §7.7, everywhere unless a page says otherwise: the exact projection (§4) \
+         with the mixed source of Tanaka & Masunaga (2010), γ = 0.2 (the density term measured from each particle's start and its shifts, §4.4), \
+         stabilisation ε = 0.05, negative pressures kept; advective shifting A = 0.1 (§3.8, chosen on the channel, scheme page); a solitary wave starts as \
+         Serre's wave on stretched columns with its divergence-free velocity, projected once (§6). The paper's scheme (the approximate projection with the \
+         number-density source of §3.3, negative pressures clamped, the first-order wave on the lattice) runs where a page sets it beside the default, \
+         and in the 3 m run-up tank, the paper's reproduction. No relaxation factor and no artificial compressibility.\n\
          - Collision: Koshizuka et al. (1998), distance 0.5 l0, restitution 0.2 (literature values, not tuned).\n\
-         - Free surface: β = 0.97 (docs/method.md §3.2). Negative pressures are clamped to 0 (§3.3).\n\
+         - Free surface: β = 0.97 (docs/method.md §3.2) where the approximate projection flags the surface; the exact projection flags none (§4).\n\
          - Kernel and radii: quartic spline (the paper's), r_e = 3.1 l0 for every operator (the paper gives no r_e; 2.5, 3.1 and 4.0 and the classic kernel are compared in the speed–accuracy page).\n\
          - Time step: Courant number 0.1 (docs/method.md §3.6). PPE: CG preconditioned by smoothed-aggregation multigrid (one V(1,1) cycle) to a relative residual of 1e-8.\n\
          - Eddy viscosity ν_t = 0.002 m²/s where a run says so (the paper's value for its channel case); otherwise inviscid.\n",
@@ -690,6 +753,77 @@ mod tests {
             out.summary.scene.output.directory = None;
         }
         o
+    }
+
+    #[test]
+    fn a_resumed_suite_reads_back_the_runs_a_stopped_one_finished() {
+        let dam = |end: &str| {
+            RunSpec::new(
+                "dam",
+                scenes::DAM_BREAK,
+                vec![
+                    "numerics.particle_spacing=0.0146".into(),
+                    format!("numerics.end_time={end}"),
+                    "output.snapshot_interval=0".into(),
+                ],
+            )
+        };
+        let mut first = scratch_suite("resume", 1);
+        let done = first.run_spec(&dam("0.3")).unwrap();
+        assert!(done.completed().is_ok(), "{:?}", done.error);
+        let again = |resume: bool| {
+            let mut s = Suite::new(
+                Profile::quick(),
+                first.reports.clone(),
+                first.work.clone(),
+                Box::new(|_| {}),
+                1,
+            );
+            s.resume = resume;
+            s
+        };
+        // Read back, not run: the same outcome to the wall time.
+        let mut resumed = again(true);
+        resumed.prefetch(&[dam("0.3")]).unwrap();
+        assert_eq!(resumed.run_spec(&dam("0.3")).unwrap(), done);
+        // Another scene under the same label runs.
+        let longer = again(true).run_spec(&dam("0.35")).unwrap();
+        assert!(longer.summary().unwrap().steps > done.summary().unwrap().steps);
+        // Without resume, the same scene runs again: another wall time.
+        let rerun = again(false).run_spec(&dam("0.3")).unwrap();
+        assert_ne!(rerun.wall_s, done.wall_s);
+        assert_eq!(without_timing(rerun), without_timing(done));
+        let _ = std::fs::remove_dir_all(first.work.parent().unwrap());
+    }
+
+    #[test]
+    fn two_labels_of_the_same_physics_share_one_run() {
+        let dam = |label: &str, name: &str| {
+            let mut spec = RunSpec::new(
+                label,
+                scenes::DAM_BREAK,
+                vec![
+                    "numerics.particle_spacing=0.0146".into(),
+                    "numerics.end_time=0.3".into(),
+                ],
+            );
+            spec.overrides.push(format!("name=\"{name}\""));
+            spec
+        };
+        let mut suite = scratch_suite("shared", 1);
+        let (a, b) = (dam("a", "x"), dam("b", "y"));
+        suite.prefetch(&[a.clone(), b.clone()]).unwrap();
+        let (oa, ob) = (suite.run_spec(&a).unwrap(), suite.run_spec(&b).unwrap());
+        assert_eq!((oa.label.as_str(), ob.label.as_str()), ("a", "b"));
+        assert_eq!(
+            Outcome {
+                label: "a".into(),
+                ..ob
+            },
+            oa
+        );
+        assert!(suite.work.join("a").is_dir() && !suite.work.join("b").exists());
+        let _ = std::fs::remove_dir_all(suite.work.parent().unwrap());
     }
 
     #[test]

@@ -49,21 +49,22 @@ pub enum Tank {
     Long,
 }
 
-/// The scheme of a run-up sweep (docs/method.md §3.8, §4).
+/// The scheme of a run-up sweep (docs/method.md §3.8, §4, §7.7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scheme {
-    /// The solver's default, the paper's approximate projection.
+    /// The scene's own, the solver's default: the consistent scheme with
+    /// its initial state.
     Default,
-    /// The consistent scheme of the scheme page, with its initial state.
-    Consistent,
+    /// The paper's approximate projection and start, set over the scene's.
+    Paper,
 }
 
 impl Scheme {
     /// The scene overrides of the scheme.
     pub fn overrides(self) -> Vec<String> {
         match self {
-            Scheme::Default => vec![],
-            Scheme::Consistent => super::scheme::consistent(),
+            Scheme::Default => super::scheme::consistent(),
+            Scheme::Paper => super::scheme::paper(),
         }
     }
 
@@ -71,15 +72,15 @@ impl Scheme {
     fn tag(self) -> &'static str {
         match self {
             Scheme::Default => "",
-            Scheme::Consistent => "_consistent",
+            Scheme::Paper => "_paper",
         }
     }
 
     /// What the page calls it.
     pub fn title(self) -> &'static str {
         match self {
-            Scheme::Default => "paper's scheme (the default)",
-            Scheme::Consistent => "consistent scheme",
+            Scheme::Default => "default scheme",
+            Scheme::Paper => "paper's scheme",
         }
     }
 }
@@ -158,7 +159,7 @@ impl Tank {
 /// The 3 m tank's run at H/h = `ratio` and `spacing` with the solver
 /// variant (`tag`, `set`) of [`SOLVER_VARIANTS`].
 fn ensemble_spec(ratio: f64, spacing: f64, tag: &str, set: &str) -> anyhow::Result<RunSpec> {
-    let mut spec = Tank::Paper.spec(ratio, spacing, Scheme::Default)?;
+    let mut spec = Tank::Paper.spec(ratio, spacing, Scheme::Paper)?;
     spec.label = format!("{}_{tag}", spec.label);
     spec.overrides.push(set.to_string());
     Ok(spec)
@@ -183,7 +184,7 @@ pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
 /// The page's sweeps: (tank, H/h grid, spacing, scheme).
 fn sweeps(p: &Profile) -> [(Tank, &[f64], f64, Scheme); 3] {
     [
-        (Tank::Paper, &p.runup_grid, p.runup_spacing, Scheme::Default),
+        (Tank::Paper, &p.runup_grid, p.runup_spacing, Scheme::Paper),
         (
             Tank::Long,
             &p.long_runup_grid,
@@ -194,7 +195,7 @@ fn sweeps(p: &Profile) -> [(Tank, &[f64], f64, Scheme); 3] {
             Tank::Long,
             &p.long_runup_grid,
             p.long_runup_spacing,
-            Scheme::Consistent,
+            Scheme::Paper,
         ),
     ]
 }
@@ -239,8 +240,8 @@ pub struct RunupResult {
     pub paper: Sweep,
     /// The long tank's sweep.
     pub long: Sweep,
-    /// The long tank's sweep with the consistent scheme.
-    pub consistent: Sweep,
+    /// The long tank's sweep with the paper's scheme and start.
+    pub long_paper: Sweep,
     /// The round-off ensemble (3 m tank).
     pub ensemble: Ensemble,
 }
@@ -277,7 +278,7 @@ impl Sweep {
     pub fn title(&self) -> String {
         match self.scheme {
             Scheme::Default => self.tank.title().to_string(),
-            Scheme::Consistent => format!("{}, {}", self.tank.title(), self.scheme.title()),
+            Scheme::Paper => format!("{}, {}", self.tank.title(), self.scheme.title()),
         }
     }
 }
@@ -504,16 +505,16 @@ fn sweep(
 /// Runs both sweeps and the ensemble.
 pub fn compute(suite: &mut Suite) -> anyhow::Result<RunupResult> {
     let p = suite.profile.clone();
-    let [paper, long, consistent] = sweeps(&p);
+    let [paper, long, long_paper] = sweeps(&p);
     let paper = sweep(suite, paper)?;
     let long = sweep(suite, long)?;
-    let consistent = sweep(suite, consistent)?;
+    let long_paper = sweep(suite, long_paper)?;
     let ensemble = ensemble(suite, &paper)?;
     Ok(RunupResult {
         depth: depth()?,
         paper,
         long,
-        consistent,
+        long_paper,
         ensemble,
     })
 }
@@ -580,7 +581,7 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
     let data = RunupData::embedded();
     let mut page = intro(r, &data);
     let mut lines = Vec::new();
-    for s in [&r.long, &r.consistent, &r.paper] {
+    for s in [&r.long, &r.long_paper, &r.paper] {
         if !s.failures.is_empty() {
             page.push_str(&format!(
                 "**Runs that stopped ({}):** {}\n\n",
@@ -594,7 +595,7 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
     page.push_str("\n## Against the laboratory points\n\n");
     for (s, key) in [
         (&r.long, "runup"),
-        (&r.consistent, "runup.consistent"),
+        (&r.long_paper, "runup.long_paper"),
         (&r.paper, "runup.paper_tank"),
     ] {
         page.push_str(&format!("### {}\n\n", s.title()));
@@ -624,8 +625,8 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
     for (x, rh) in &r.long.grid {
         h.num(&format!("runup.r_over_h_at_{x:.2}"), *rh, 3);
     }
-    for (x, rh) in &r.consistent.grid {
-        h.num(&format!("runup.consistent.r_over_h_at_{x:.2}"), *rh, 3);
+    for (x, rh) in &r.long_paper.grid {
+        h.num(&format!("runup.long_paper.r_over_h_at_{x:.2}"), *rh, 3);
     }
     for (x, rh) in &r.paper.grid {
         h.num(&format!("runup.paper_tank.r_over_h_at_{x:.2}"), *rh, 3);
@@ -651,22 +652,19 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
         "R/h",
         &[
             Series::points("laboratory (Chan & Street 1970, Fig. 11)", lab),
-            Series::line_and_points("MPS, long tank", r.long.grid.clone()),
-            Series::line_and_points(
-                "MPS, long tank, consistent scheme",
-                r.consistent.grid.clone(),
-            ),
-            Series::line_and_points("MPS, 3 m tank", r.paper.grid.clone()),
+            Series::line_and_points("MPS, long tank (default scheme)", r.long.grid.clone()),
+            Series::line_and_points("MPS, long tank, paper's scheme", r.long_paper.grid.clone()),
+            Series::line_and_points("MPS, 3 m tank (paper's scheme)", r.paper.grid.clone()),
         ],
         Axes::linear().with_legend(LegendPosition::UpperLeft),
     )?;
     page.push_str("![R/h against H/h](runup.png)\n\n");
     page.push_str(&format!(
-        "Wall time of the sweeps here: long tank {} s ({} runs), long tank with the consistent scheme {} s ({} runs), 3 m tank {} s ({} runs).\n",
+        "Wall time of the sweeps here: long tank {} s ({} runs), long tank with the paper's scheme {} s ({} runs), 3 m tank {} s ({} runs).\n",
         sig(r.long.wall_s, 3),
         r.long.grid.len() + r.long.failures.len(),
-        sig(r.consistent.wall_s, 3),
-        r.consistent.grid.len() + r.consistent.failures.len(),
+        sig(r.long_paper.wall_s, 3),
+        r.long_paper.grid.len() + r.long_paper.failures.len(),
         sig(r.paper.wall_s, 3),
         r.paper.grid.len() + r.paper.failures.len()
     ));
@@ -690,13 +688,14 @@ fn intro(r: &RunupResult, data: &RunupData) -> String {
          The paper reports 3.7 % (MPS) and 1 % (SPH, Monaghan & Kos 1999); the data's own scatter floor \
          (best cubic through the 16 points) is {SCATTER_FLOOR} h (docs/method.md §7.3, §9).\n\n\
          **Tanks:** the long tank (docs/method.md §7.5, the headline) holds the whole wave as the laboratory flume did: the crest starts at \
-         x0 = d, the distance at which η falls to 1 % of H (d = acosh(10)/k, k = sqrt(3H/(4h³)), rounded up to a spacing), the right wall is d beyond it, \
+         x0 = d, the distance at which η falls to 1 % of H (d = acosh(10)/k, k the width of the wave the run starts, rounded up to a spacing), the right wall is d beyond it, \
          and the run ends 1 s after the crest's nominal arrival; spacing {} m (h/l0 = {}). The paper's 3 m tank (docs/method.md §7.3, crest at x0 = 1.0 m) \
          is shorter than the wave, which is truncated at both walls; it is kept as the reproduction of the paper; spacing {} m (h/l0 = {}).\n\n\
-         **Settings:** h = {} m, inviscid, paper's initial velocity, quartic spline r_e = 3.1 l0, the number-density PPE source \
-         (docs/method.md §3.3), Courant 0.1. **The consistent scheme** (the scheme page, docs/method.md §3.8, §4, §6) runs the long tank \
-         again with the exact projection, its shifting and its initial state: Serre's wave, whose width is sqrt(1 + H/h) times the first-order one, \
-         so its tank is as much longer (d from Serre's k), with the divergence-free velocity, on stretched columns.\n\n",
+         **Settings:** h = {} m, inviscid, quartic spline r_e = 3.1 l0, Courant 0.1. **The long tank** runs the solver's default, the consistent scheme \
+         (docs/method.md §7.7: the exact projection, its shifting and its initial state: Serre's wave, whose width k⁻¹ is sqrt(1 + H/h) times the first-order one, \
+         so its tank is as much longer, with the divergence-free velocity, on stretched columns), and again with **the paper's scheme**: the approximate projection with \
+         the number-density PPE source (docs/method.md §3.3), the first-order wave on the lattice with the paper's initial velocity (k = sqrt(3H/(4h³))). \
+         **The 3 m tank** is the paper's reproduction, with the paper's scheme and start.\n\n",
         data.source.join(" "),
         RANGE.0,
         RANGE.1,
@@ -728,14 +727,14 @@ fn runs_table(r: &RunupResult) -> String {
     let mut t = Table::new(&[
         "H/h",
         "R/h long tank",
-        "R/h long tank, consistent scheme",
+        "R/h long tank, paper's scheme",
         "R/h 3 m tank",
     ]);
     for x in ratios {
         t.row(&[
             sig(x, 2),
             at(&r.long.grid, x),
-            at(&r.consistent.grid, x),
+            at(&r.long_paper.grid, x),
             at(&r.paper.grid, x),
         ]);
     }
@@ -980,7 +979,7 @@ mod tests {
             depth: 0.5,
             paper: sweep(Tank::Paper),
             long: sweep(Tank::Long),
-            consistent: sweep(Tank::Long),
+            long_paper: sweep(Tank::Long),
             ensemble: Ensemble {
                 ratios: vec![0.33, 0.41],
                 members: members.clone(),
@@ -1047,15 +1046,15 @@ mod tests {
 
     #[test]
     fn the_long_tank_follows_the_width_of_the_wave_the_run_starts() {
-        // The page's scene starts the first-order wave: its runs keep the
+        // The paper's start is the first-order wave: its runs keep the
         // tanks (and so the scene hashes) of the closed form.
         for p in [Profile::full(), Profile::quick()] {
             for &ratio in &p.long_runup_grid {
                 let l0 = p.long_runup_spacing;
                 let t = LongTank::at(0.5, ratio * 0.5, l0, 9.81);
-                let ov = Tank::Long.overrides(ratio, l0, Scheme::Default).unwrap();
+                let ov = Tank::Long.overrides(ratio, l0, Scheme::Paper).unwrap();
                 assert_eq!(
-                    ov[2..],
+                    ov[ov.len() - 3..],
                     [
                         format!("fluid.initial.crest_x={}", t.crest_x),
                         format!("domain.width={}", t.width),
@@ -1066,13 +1065,9 @@ mod tests {
             }
         }
         let first = LongTank::at(0.5, 0.245, 0.025, 9.81);
-        // Serre's wave is wider by sqrt(1 + H/h), and so is its tank (to a
-        // spacing, both rounded up).
-        let sets = [
-            "fluid.initial.height=0.245",
-            "fluid.initial.profile=\"serre\"",
-        ];
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        // The scene's own start, Serre's wave, is wider by sqrt(1 + H/h),
+        // and so is its tank (to a spacing, both rounded up).
+        let sets = vec!["fluid.initial.height=0.245".to_string()];
         let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &sets, None).unwrap();
         let serre = LongTank::of(&scene.solitary().unwrap().0, 0.025, 9.81);
         let stretch = serre.crest_x / first.crest_x;
@@ -1084,11 +1079,11 @@ mod tests {
 
     #[test]
     fn the_long_tank_scene_validates_without_warnings_at_every_height() {
-        // Both schemes: the consistent one starts Serre's wider wave, and
-        // its tank is sized for it.
+        // Both schemes: the default one starts Serre's wider wave, and its
+        // tank is sized for it.
         for (ratio, scheme) in [0.29, 0.45, 0.61]
             .into_iter()
-            .flat_map(|r| [(r, Scheme::Default), (r, Scheme::Consistent)])
+            .flat_map(|r| [(r, Scheme::Default), (r, Scheme::Paper)])
         {
             let ov = Tank::Long.overrides(ratio, 0.025, scheme).unwrap();
             let scene = Scene::from_toml_str_with(scenes::RUNUP_LONG, &ov, None).unwrap();

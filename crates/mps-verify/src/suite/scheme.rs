@@ -13,65 +13,81 @@ use super::{scenes, solitary, Headlines, Outcome, PageSummary, Profile, RunSpec,
 use crate::report::{pct, sig, Table};
 use mps_cases::Scene;
 
-/// The exact projection's settings (docs/method.md §4).
-const EXACT: [&str; 3] = [
-    "numerics.ppe.source={kind=\"mixed\",gamma=0.2}",
-    "numerics.ppe.projection={kind=\"exact\"}",
-    "numerics.ppe.clamp_negative=false",
+/// The paper's solver settings (docs/method.md §3.3), as scene overrides:
+/// the approximate projection, the number-density source, negative
+/// pressures clamped, no shifting, no initial projection
+/// (`Method::with_paper_scheme`).
+pub const PAPER_SOLVER: [&str; 3] = [
+    "numerics.ppe={source={kind=\"number_density\"},projection={kind=\"approximate\"},clamp_negative=true}",
+    "numerics.shifting={kind=\"none\"}",
+    "numerics.initial_projection=false",
 ];
 
-/// The ingredients the consistent scheme adds to the exact projection:
-/// (name, override). Taking one out is a row of the ablation.
+/// The paper's start of a solitary wave (docs/method.md §6): the
+/// first-order wave on the lattice with the paper's velocity.
+pub const PAPER_START: [&str; 3] = [
+    "fluid.initial.velocity=\"paper\"",
+    "fluid.initial.profile=\"first_order\"",
+    "fluid.initial.columns=\"lattice\"",
+];
+
+/// The paper's scheme and start, as overrides of a solitary-wave scene.
+pub fn paper() -> Vec<String> {
+    PAPER_SOLVER
+        .iter()
+        .chain(&PAPER_START)
+        .map(|s| s.to_string())
+        .collect()
+}
+
+/// The ingredients the consistent scheme, the solver's default, adds to
+/// the exact projection: (name, the override that takes it out). Taking
+/// one out is a row of the ablation.
 pub const INGREDIENTS: [(&str, &str); 5] = [
     (
         "advective shifting (§3.8)",
-        "numerics.shifting={kind=\"advective\"}",
+        "numerics.shifting={kind=\"none\"}",
     ),
     (
         "initial projection (§6)",
-        "numerics.initial_projection=true",
+        "numerics.initial_projection=false",
     ),
     (
         "stretched columns (§6)",
-        "fluid.initial.columns=\"stretched\"",
+        "fluid.initial.columns=\"lattice\"",
     ),
     (
         "Serre's wave profile (§6)",
-        "fluid.initial.profile=\"serre\"",
+        "fluid.initial.profile=\"first_order\"",
     ),
     (
         "divergence-free velocity (§6)",
-        "fluid.initial.velocity=\"divergence_free\"",
+        "fluid.initial.velocity=\"paper\"",
     ),
 ];
 
-/// The scheme study's channel: `solitary_channel.toml` lengthened to 11 m
-/// with the crest at 3.3 m, so that Serre's wave, wider by sqrt(1 + H/h),
-/// lies inside to 1 % of H at t = 0 and its front tail stays clear of the
-/// right wall up to t = 1 s (docs/method.md §7.7).
-const LONG_CHANNEL: [&str; 2] = ["domain.width=11", "fluid.initial.crest_x=3.3"];
-
-/// The consistent scheme's overrides: the exact projection with every one
-/// of [`INGREDIENTS`].
+/// The consistent scheme's overrides: none, it is the solver's default.
 pub fn consistent() -> Vec<String> {
-    let mut ov: Vec<String> = EXACT.iter().map(|s| s.to_string()).collect();
-    ov.extend(INGREDIENTS.iter().map(|(_, o)| o.to_string()));
-    ov
+    Vec::new()
 }
 
 /// The schemes compared: (tag, title, overrides).
 pub fn schemes() -> Vec<(&'static str, &'static str, Vec<String>)> {
-    let exact: Vec<String> = EXACT.iter().map(|s| s.to_string()).collect();
+    let exact: Vec<String> = INGREDIENTS.iter().map(|(_, o)| o.to_string()).collect();
     vec![
         (
             "paper",
-            "approximate projection, number-density source (the paper's; the solver default)",
-            vec![],
+            "approximate projection, number-density source (the paper's)",
+            paper(),
         ),
-        ("exact", "exact projection, mixed source γ = 0.2", exact),
+        (
+            "exact",
+            "exact projection, mixed source γ = 0.2, without the other ingredients",
+            exact,
+        ),
         (
             "consistent",
-            "exact projection with every ingredient",
+            "exact projection with every ingredient (the solver default)",
             consistent(),
         ),
     ]
@@ -139,11 +155,9 @@ fn channel_figures(o: &Outcome, scene: &Scene) -> Option<ChannelFigures> {
 
 /// The channel run `label` at h / l0 = `per_depth` with `overrides`.
 fn channel_spec(label: String, per_depth: f64, overrides: &[String]) -> RunSpec {
-    let mut ov = vec![
-        format!("numerics.particle_spacing={}", 0.5 / per_depth),
-        "output.snapshot_interval=0".to_string(),
-    ];
-    ov.extend(LONG_CHANNEL.iter().map(|s| s.to_string()));
+    // The scene's own outputs, so that a run of the default scheme is the
+    // convergence page's run at the same spacing (the suite runs it once).
+    let mut ov = vec![format!("numerics.particle_spacing={}", 0.5 / per_depth)];
     ov.extend(overrides.iter().cloned());
     RunSpec::new(label, scenes::CHANNEL, ov)
 }
@@ -154,35 +168,31 @@ fn scheme_channel_spec(tag: &str, n: f64, overrides: &[String]) -> RunSpec {
 }
 
 /// The advective shifting coefficient the consistent scheme used before
-/// measurement with Serre's start chose 0.1 (docs/method.md §3.8): the
-/// ablation's last row.
+/// measurement with Serre's start chose 0.1 (docs/method.md §3.8): one of
+/// the ablation's changed settings.
 const FORMER_SHIFTING: &str = "numerics.shifting={kind=\"advective\",coefficient=0.25}";
+
+/// The density reference the consistent scheme used before measurement
+/// chose the one that follows the shifts (docs/method.md §4.4): one of the
+/// ablation's changed settings.
+const FORMER_REFERENCE: &str =
+    "numerics.ppe.projection={kind=\"exact\",density_reference=\"lattice\"}";
 
 /// The ablation's rows, (name, overrides): the consistent scheme without
 /// each of [`INGREDIENTS`] in turn, then with the former shifting
-/// coefficient.
+/// coefficient and the former density reference.
 fn ablation_rows() -> Vec<(&'static str, Vec<String>)> {
-    let consistent = &schemes()[2].2;
     let mut rows: Vec<(&'static str, Vec<String>)> = INGREDIENTS
         .iter()
-        .map(|(name, taken)| {
-            let without = consistent.iter().filter(|o| o != taken).cloned().collect();
-            (*name, without)
-        })
+        .map(|(name, taken)| (*name, vec![taken.to_string()]))
         .collect();
-    let shifting = INGREDIENTS[0].1;
     rows.push((
         "A = 0.25 instead of 0.1 in the advective shifting (§3.8)",
-        consistent
-            .iter()
-            .map(|o| {
-                if o == shifting {
-                    FORMER_SHIFTING.to_string()
-                } else {
-                    o.clone()
-                }
-            })
-            .collect(),
+        vec![FORMER_SHIFTING.to_string()],
+    ));
+    rows.push((
+        "density term measured from the lattice's n0, not the start's and the shifts' (§4.4)",
+        vec![FORMER_REFERENCE.to_string()],
     ));
     rows
 }
@@ -285,12 +295,13 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
          projection, the exact projection, and the exact projection with five ingredients: \
          advective particle shifting (A = {}), a projection of the initial velocity, and an initial \
          state that is the solitary wave: stretched columns, Serre's sech² profile and its \
-         divergence-free velocity. The solver's default is still the paper's scheme; this page is \
-         the evidence for choosing a new one.\n\n\
+         divergence-free velocity. The last is the solver's default (its exact projection measures \
+         the density term from the start's and the shifts' number density, docs/method.md §4.4); \
+         this page is the evidence for it.\n\n\
          Still water: `still_water.toml` for {} s (the exact and paper schemes at the two coarser \
-         spacings only). Channel: `solitary_channel.toml` lengthened to 11 m with the crest at \
-         x0 = 3.3 m, so that Serre's wider wave is whole (every scheme runs it), H/h = 0.4, \
-         inviscid, 1 s. The wave is \
+         spacings only). Channel: `solitary_channel.toml`, 11 m with the crest at x0 = 3.3 m, so \
+         that Serre's wider wave is whole (every scheme runs it), H/h = 0.4, inviscid, 1 s. The \
+         wave is \
          read by the least-squares sech² fit of the whole surface (docs/method.md §8.5), not by \
          the crest probe, which carries the surface's column noise: its x0's celerity over {:?} s \
          against sqrt(g (h + H)), and its height A at t = 1 s against H.\n\n",
@@ -415,8 +426,9 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
     page.push_str(&t.render());
     page.push_str(&format!(
         "\n## Ablation (channel, h/l0 = {})\n\nThe consistent scheme with one ingredient \
-         taken out, and with the shifting coefficient it used before A = 0.1 was chosen (A = 0.25, \
-         chosen with the first-order start).\n\n",
+         taken out, with the shifting coefficient it used before A = 0.1 was chosen (A = 0.25, \
+         chosen with the first-order start), and with the density reference it used before the \
+         one that follows the shifts was chosen (the lattice's n0).\n\n",
         sig(n[1], 3)
     ));
     let mut t = Table::new(&[
@@ -464,17 +476,26 @@ mod tests {
     use super::{scenes, schemes};
     use mps_cases::Scene;
 
-    /// The page's consistent scheme, as scene overrides, is the solver's
-    /// `Method::with_consistent_scheme` (one definition, two spellings).
+    /// The page's schemes, as scene overrides, are the solver's
+    /// `Method::with_paper_scheme` and `Method::with_consistent_scheme`
+    /// (one definition, two spellings), and the consistent one is the
+    /// channel scene's own.
     #[test]
-    fn the_consistent_overrides_are_the_solvers_consistent_scheme() {
-        let consistent = &schemes()[2];
-        assert_eq!(consistent.0, "consistent");
+    fn the_page_schemes_are_the_solvers_paper_and_consistent_schemes() {
+        let [paper, _, consistent] = &schemes()[..] else {
+            panic!("three schemes")
+        };
+        assert_eq!((paper.0, consistent.0), ("paper", "consistent"));
         let base = Scene::from_toml_str_with(scenes::CHANNEL, &[], None).unwrap();
-        let scene = Scene::from_toml_str_with(scenes::CHANNEL, &consistent.2, None).unwrap();
-        assert_eq!(
-            scene.numerics.method,
-            base.numerics.method.with_consistent_scheme()
-        );
+        let method = |ov: &[String]| {
+            Scene::from_toml_str_with(scenes::CHANNEL, ov, None)
+                .unwrap()
+                .numerics
+                .method
+        };
+        let own = base.numerics.method;
+        assert_eq!(method(&consistent.2), own.with_consistent_scheme());
+        assert_eq!(own, own.with_consistent_scheme());
+        assert_eq!(method(&paper.2), own.with_paper_scheme());
     }
 }

@@ -1,7 +1,7 @@
-//! The solitary wave in a 7.5 m channel (`docs/method.md` §7.2), inviscid
-//! and with ν_t = 0.002 m²/s, both initial velocities of §6: crest position
-//! and height against theory, free-surface profiles, the pressure field at
-//! 0.81 s.
+//! The solitary wave in the 11 m channel (`docs/method.md` §7.2), inviscid
+//! and with ν_t = 0.002 m²/s, with the solver's default scheme and with the
+//! paper's (§3.3, its start of §6): crest position and height against
+//! theory, free-surface profiles, the pressure field at 0.81 s.
 //!
 //! [`compute`] runs the four variants, taking the pressure snapshot
 //! ([`pressure_snapshot`]) of two of them during the run, and returns a
@@ -113,30 +113,32 @@ struct Variant {
     overrides: Vec<String>,
 }
 
-/// The four runs: inviscid or eddy viscosity, paper's or mass-consistent velocity.
+/// The four runs: inviscid or eddy viscosity, the default scheme or the
+/// paper's with its start.
 fn variants() -> [Variant; 4] {
     let eddy = "numerics.viscosity={kind=\"constant_eddy\",nu_t=0.002}".to_string();
-    let mass = "fluid.initial.velocity=\"mass_consistent\"".to_string();
+    let paper = super::scheme::paper();
+    let paper_eddy = paper.iter().cloned().chain([eddy.clone()]).collect();
     [
         Variant {
             label: "channel_inviscid",
-            title: "inviscid, paper's velocity",
+            title: "inviscid, default scheme",
             overrides: vec![],
         },
         Variant {
             label: "channel_eddy",
-            title: "ν_t = 0.002 m²/s, paper's velocity",
-            overrides: vec![eddy.clone()],
+            title: "ν_t = 0.002 m²/s, default scheme",
+            overrides: vec![eddy],
         },
         Variant {
-            label: "channel_inviscid_mass",
-            title: "inviscid, mass-consistent velocity",
-            overrides: vec![mass.clone()],
+            label: "channel_paper_inviscid",
+            title: "inviscid, paper's scheme",
+            overrides: paper,
         },
         Variant {
-            label: "channel_eddy_mass",
-            title: "ν_t = 0.002 m²/s, mass-consistent velocity",
-            overrides: vec![eddy, mass],
+            label: "channel_paper_eddy",
+            title: "ν_t = 0.002 m²/s, paper's scheme",
+            overrides: paper_eddy,
         },
     ]
 }
@@ -179,6 +181,8 @@ pub struct Wave {
     pub celerity: f64,
     /// The width of the sech² profile the scene starts.
     pub profile: SolitaryProfile,
+    /// The channel's length, wall to wall, m.
+    pub channel: f64,
 }
 
 impl Wave {
@@ -192,6 +196,7 @@ impl Wave {
             x0,
             celerity: theory::celerity(g, depth, height),
             profile,
+            channel: scene.domain.width,
         })
     }
 
@@ -396,12 +401,12 @@ fn profiles(o: &Outcome) -> anyhow::Result<Vec<Profile>> {
         .collect()
 }
 
-/// The theoretical profile η(x) over the 7.5 m channel with the crest at
+/// The theoretical profile η(x) over the channel with the crest at
 /// x0 + c t.
 fn theory_profile(w: &Wave, t: f64) -> Vec<(f64, f64)> {
     (0..=300)
         .map(|k| {
-            let x = 7.5 * k as f64 / 300.0;
+            let x = w.channel * k as f64 / 300.0;
             (x, w.at(t).eta(x))
         })
         .collect()
@@ -416,9 +421,14 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
          non-dissipative theory of docs/method.md §6: the crest moves at c = sqrt(g (h + H)) = {} m/s and keeps its height H. \
          The crest is read from the interpolated free surface (the fluid fraction of the main body crossing 1/2 on vertical \
          lines, its highest point refined to sub-spacing, docs/method.md §8).\n\n\
-         **Settings:** channel 7.5 m, h = {} m, H = {} m (H/h = {}), crest at x0 = {} m, spacing l0 = {} m \
-         (h/l0 = {}), quartic spline, r_e = 3.1 l0, Courant number 0.1, the number-density PPE source (docs/method.md §3.3), collision 0.5 l0. \
+         **Settings:** channel {} m, h = {} m, H = {} m (H/h = {}), crest at x0 = {} m, spacing l0 = {} m \
+         (h/l0 = {}), quartic spline, r_e = 3.1 l0, Courant number 0.1, collision 0.5 l0. \
+         **Schemes:** the solver's default, the consistent scheme of docs/method.md §7.7 (the exact projection with shifting, \
+         Serre's wave on stretched columns with its divergence-free velocity), and the paper's (the approximate projection with \
+         the number-density PPE source of docs/method.md §3.3, the first-order wave on the lattice with u = (η/h) sqrt(g h)); \
+         each run is compared with the wave it starts. \
          Position errors are given relative to the distance travelled c t, so they measure the celerity.\n\n",
+        sig(w.channel, 3),
         sig(w.celerity, 4),
         w.depth,
         w.height,
@@ -451,7 +461,7 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
     summary_lines.extend(long_lines);
     page.push_str("## The initial velocity (docs/method.md §6)\n\nThe paper's u = (η/h) sqrt(g h) is larger than the mass-consistent u = c η/(h + η) by sqrt(1 + H/h) at the crest (");
     page.push_str(&pct((1.0 + w.height / w.depth).sqrt() - 1.0, 0));
-    page.push_str(" here). The rows of the table above with \"mass-consistent velocity\" show what the choice changes for the crest.\n\n");
+    page.push_str(" here); the default scheme starts the divergence-free field with the mass-consistent u. The rows of the tables above with \"paper's scheme\" show the paper's scheme with its start.\n\n");
     page.push_str(&format!(
         "Data: theory only (docs/method.md §6). Runs: `{}` (CSV, summary.json per run).\n",
         r.runs_dir
@@ -729,6 +739,7 @@ mod tests {
             x0: 2.0,
             celerity: 2.5,
             profile: SolitaryProfile::FirstOrder,
+            channel: 7.5,
         };
         // At t = 0.5 s the crest is at 3.25 m = 7.5 × 130/300.
         let p = theory_profile(&w, 0.5);

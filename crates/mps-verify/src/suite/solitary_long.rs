@@ -407,6 +407,7 @@ mod tests {
                 x0: 2.75,
                 celerity: 2.5,
                 profile: mps_cases::scene::SolitaryProfile::FirstOrder,
+                channel: 17.5,
             },
             wavelength: 5.0,
             run: run(members[0]),

@@ -81,13 +81,13 @@ pub fn cases(p: &Profile) -> anyhow::Result<Vec<Case>> {
     let mut cases: Vec<(String, &'static str, Vec<String>)> = vec![
         (
             "run-up H/h = 0.7 (above the paper's range)".into(),
-            scenes::RUNUP,
-            runup::overrides(0.7, rs)?,
+            scenes::RUNUP_LONG,
+            runup::Tank::Long.overrides(0.7, rs, runup::Scheme::Default)?,
         ),
         (
             "run-up H/h = 0.6 at the coarsest spacing allowed (4 particles per H)".into(),
-            scenes::RUNUP,
-            runup::overrides(0.6, 0.075)?,
+            scenes::RUNUP_LONG,
+            runup::Tank::Long.overrides(0.6, 0.075, runup::Scheme::Default)?,
         ),
         (
             "still water at h/l0 = 5 (very coarse)".into(),
@@ -101,21 +101,21 @@ pub fn cases(p: &Profile) -> anyhow::Result<Vec<Case>> {
         ),
     ];
     for cr in [0.05, 0.3, 0.5, 0.6] {
-        let mut ov = runup::overrides(STUDY_RATIO, rs)?;
+        let mut ov = runup::Tank::Long.overrides(STUDY_RATIO, rs, runup::Scheme::Default)?;
         ov.push(format!(
             "numerics.time_step={{kind=\"adaptive\",courant={cr}}}"
         ));
         cases.push((
             format!("run-up H/h = {STUDY_RATIO}, Courant number {cr}"),
-            scenes::RUNUP,
+            scenes::RUNUP_LONG,
             ov,
         ));
     }
-    let mut ov = runup::overrides(STUDY_RATIO, rs)?;
+    let mut ov = runup::Tank::Long.overrides(STUDY_RATIO, rs, runup::Scheme::Default)?;
     ov.push("numerics.time_step={kind=\"fixed\",dt=0.01,max_courant=0.5}".into());
     cases.push((
         format!("run-up H/h = {STUDY_RATIO}, fixed Δt = 0.01 s"),
-        scenes::RUNUP,
+        scenes::RUNUP_LONG,
         ov,
     ));
     cases.push((

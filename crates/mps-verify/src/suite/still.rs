@@ -36,26 +36,26 @@ pub struct StillFigures {
     pub profile: Vec<(f64, f64)>,
 }
 
-/// The PPE variants compared: (label, headline tag, scene overrides).
+/// The schemes compared: (label, headline tag, scene overrides).
 pub const VARIANTS: [(&str, &str, &[&str]); 3] = [
     (
-        "number-density source, docs/method.md §3.3 (default)",
+        "paper's scheme: approximate projection, number-density source, docs/method.md §3.3",
+        "paper",
+        &super::scheme::PAPER_SOLVER,
+    ),
+    (
+        "approximate projection, mixed source γ = 0.2",
+        "mixed",
+        &[
+            "numerics.ppe={source={kind=\"mixed\",gamma=0.2},projection={kind=\"approximate\"},clamp_negative=true}",
+            "numerics.shifting={kind=\"none\"}",
+            "numerics.initial_projection=false",
+        ],
+    ),
+    (
+        "consistent scheme (the default): exact projection, mixed source γ = 0.2, shifting",
         "default",
         &[],
-    ),
-    (
-        "mixed source, γ = 0.2",
-        "mixed",
-        &["numerics.ppe.source={kind=\"mixed\",gamma=0.2}"],
-    ),
-    (
-        "exact projection, mixed source γ = 0.2",
-        "exact",
-        &[
-            "numerics.ppe.source={kind=\"mixed\",gamma=0.2}",
-            "numerics.ppe.projection={kind=\"exact\"}",
-            "numerics.ppe.clamp_negative=false",
-        ],
     ),
 ];
 
@@ -220,22 +220,23 @@ const NOTES: &str = "\n**Kinetic energy, approximate projection (docs/method.md 
     1.2 % above ρ g. The bed's wall row reads 4.4 % below that line (its pressures are fitted to the fluid's \
     gradients, not extrapolated), hence the −1.2 % above. A lattice at rest starts with 0.49 m/s² of spurious acceleration instead of 2.8, what the stabilisation ε K \
     (which keeps the alternating null modes of G from growing) leaves. Measured on the other scenes with the \
-    same settings (add `--set 'numerics.ppe.source={kind=\"mixed\",gamma=0.2}' --set \
-    'numerics.ppe.projection={kind=\"exact\"}' --set numerics.ppe.clamp_negative=false` to `mps run`; one \
-    thread, the machine not quiet, so the cost ratios are rough):\n\n\
-    | scene | default (approximate, docs/method.md §3.3 source) | exact projection |\n\
+    same settings (the exact projection alone: the default with `--set 'numerics.shifting={kind=\"none\"}' \
+    --set numerics.initial_projection=false` and the paper's start of the wave; measured before the \
+    consistent scheme became the default; one thread, the machine not quiet, so the cost ratios are \
+    rough):\n\n\
+    | scene | paper's (approximate, docs/method.md §3.3 source) | exact projection |\n\
     |---|---|---|\n\
     | solitary channel, H/h = 0.4: crest at t = 1 s (theory x = 5.12 m, H = 0.2 m) | x = 4.939 m, H = 0.190 m | x = 5.081 m, H = 0.187 m |\n\
     | solitary channel: total energy change over 1 s | +47 J/m (−34 to +47 on the way) | −20 J/m (−22 in the first step) |\n\
     | run-up, H/h = 0.3: R/h | 0.615 | 0.605 |\n\
     | run-up: total energy change over 1.8 s | +9 J/m (−19 to +55 on the way) | −29 J/m (−22 in the first step) |\n\
     | dam break (0.0073 m): surge front at t = 0.2 s | 0.422 m | 0.407 m |\n\
-    | wall time per step, exact / default | 1 | 1.6× (channel), 2.1× (run-up), 2.8× (dam break) |\n\n\
+    | wall time per step, exact / paper's | 1 | 1.6× (channel), 2.1× (run-up), 2.8× (dam break) |\n\n\
     The first step of the exact projection removes the part of the initial solitary-wave velocity field that \
     is not discretely divergence-free (12 % of its kinetic energy in the run-up tank); after that the energy \
-    changes little. Because it costs 1.6–2.8 times as much per step in these scenes (about 4 times in still \
-    water, reports/performance.md) and the validation suite's figures are pinned with the default, it is an \
-    option, not (yet) the default.\n\n";
+    changes little. It costs 1.6–2.8 times as much per step in these scenes (about 4 times in still \
+    water, reports/performance.md). With shifting and the solitary wave's initial state of docs/method.md \
+    §6 it is the solver's default (§7.7).\n\n";
 
 /// The figures of the still-water page.
 #[derive(Debug, Clone)]
@@ -275,10 +276,11 @@ pub fn render(r: &StillResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
         "**Compared:** pressure against depth with the hydrostatic ρ g z; the bottom pressure (mean over the bed's wall \
          particles in the middle half of the tank) against ρ g h, averaged over the second half of the run; its noise \
          (standard deviation over that window, relative to ρ g h), which is what users of particle codes complain about \
-         most; and the kinetic energy of the spurious currents, which should decay in still water. Three PPE variants \
-         are compared: the number-density source of docs/method.md §3.3 (the solver's and the scenes' default), the mixed source of \
-         Tanaka & Masunaga (2010) with γ = 0.2, and the exact projection of docs/method.md §4 (`numerics.ppe.projection = {{ kind = \
-         \"exact\" }}`, ε = 0.05) with that mixed source.\n\n\
+         most; and the kinetic energy of the spurious currents, which should decay in still water. Three schemes \
+         are compared: the paper's (the approximate projection with the number-density source of docs/method.md §3.3), the \
+         approximate projection with the mixed source of Tanaka & Masunaga (2010) with γ = 0.2, and the solver's default, the \
+         consistent scheme of docs/method.md §7.7 (the exact projection of §4 with that mixed source, ε = 0.05, and advective \
+         shifting, §3.8).\n\n\
          **Settings:** tank 1.0 m, h = 0.5 m, h/l0 = {per_depth}, end time {end} s, inviscid (ν = 0), quartic spline \
          r_e = 3.1 l0, Courant 0.1 (Δt_max from sqrt(g h)), collision 0.5 l0.\n\n"
     ));
@@ -373,7 +375,7 @@ fn plot_still(r: &StillResult, suite: &Suite) -> anyhow::Result<()> {
     let f = &r.figures[0].1;
     plot::line_chart(
         &suite.page("still_water_profile.png"),
-        "Still water: pressure against depth at the end (default source)",
+        "Still water: pressure against depth at the end (paper's scheme)",
         "depth below the still-water level (m)",
         "p / (ρ g h)",
         &[

@@ -7,6 +7,7 @@
 //! [`render`] writes `speed_accuracy.md` and its plot from it.
 
 use super::runup::{self, STUDY_RATIO};
+use super::scheme::{PAPER_SOLVER, PAPER_START};
 use super::{scenes, solitary, Headlines, PageSummary, Profile, RunSpec, Suite};
 use crate::metrics::pareto_front;
 use crate::plot::{self, Axes, LegendPosition, Series};
@@ -82,10 +83,11 @@ fn settings(p: &Profile) -> Vec<Setting> {
         "PPE tolerance 1e-4",
         &["numerics.ppe.solver={kind=\"conjugate_gradient\",tolerance=1e-4}"],
     );
+    let paper: Vec<&str> = PAPER_SOLVER.iter().chain(&PAPER_START).copied().collect();
     add(
-        "mixed source",
-        "mixed PPE source, γ = 0.2 (Tanaka & Masunaga 2010)",
-        &["numerics.ppe.source={kind=\"mixed\",gamma=0.2}"],
+        "paper",
+        "the paper's scheme and start (docs/method.md §3.3, §6)",
+        &paper,
     );
     if p.name == "full" {
         add(
@@ -155,12 +157,12 @@ pub fn front(measured: &[Measured], error: impl Fn(&Measured) -> Option<f64>) ->
 
 /// The two runs of setting `k`: the run-up at [`STUDY_RATIO`] and the channel.
 fn specs_of(k: usize, s: &Setting) -> anyhow::Result<[RunSpec; 2]> {
-    let mut ru = runup::overrides(STUDY_RATIO, s.spacing)?;
+    let mut ru = runup::Tank::Long.overrides(STUDY_RATIO, s.spacing, runup::Scheme::Default)?;
     ru.extend(s.extra.iter().cloned());
     let mut ch = vec![format!("numerics.particle_spacing={}", s.spacing)];
     ch.extend(s.extra.iter().cloned());
     Ok([
-        RunSpec::new(format!("trade_{k:02}_runup"), scenes::RUNUP, ru),
+        RunSpec::new(format!("trade_{k:02}_runup"), scenes::RUNUP_LONG, ru),
         RunSpec::new(format!("trade_{k:02}_channel"), scenes::CHANNEL, ch),
     ])
 }
@@ -272,11 +274,11 @@ pub fn render(r: &TradeoffResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
 ",
     );
     page.push_str(&format!(
-        "**Compared:** each setting runs the run-up case at H/h = {STUDY_RATIO} (error: |R/h − {}|, the laboratory point, in h) \
+        "**Compared:** each setting runs the run-up case at H/h = {STUDY_RATIO} in the long tank (docs/method.md §7.5; error: |R/h − {}|, the laboratory point, in h) \
          and the channel case (error: |crest position − (x0 + c t)| / (c t) at t = 1 s). Cost: wall time of both runs on this \
          machine (noisy, shared, 2 cores) and particle-steps (all particles × steps: machine-independent). The Pareto \
          columns mark the settings no other setting beats in both wall time and that error (docs/method.md §9). Everything not named is at \
-         its default (quartic spline, r_e = 3.1 l0, Courant 0.1, PPE tolerance 1e-8, the number-density source of docs/method.md §3.3).\n\n{}\n{recommendation}\n\n",
+         its default (the consistent scheme of docs/method.md §7.7, quartic spline, r_e = 3.1 l0, Courant 0.1, PPE tolerance 1e-8).\n\n{}\n{recommendation}\n\n",
         r.lab_runup,
         t.render()
     ));
