@@ -321,6 +321,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
         "kinetic energy, 4th quarter (J/m)",
         "bottom pressure / ρ g h (2nd half)",
         "highest rise above h (l0)",
+        "mean surface elevation at the end (l0)",
     ]);
     for s in &r.schemes {
         for (k, f) in s.still.iter().enumerate() {
@@ -332,6 +333,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
                 sig(f.kinetic_quarters.1, 3),
                 sig(f.bottom_ratio, 5),
                 sig(f.surface_rise, 3),
+                format!("{:+.3}", f.mean_surface),
             ]);
         }
     }

@@ -428,8 +428,8 @@ pub fn render(r: &SolitaryResult, suite: &Suite, h: &mut Headlines) -> anyhow::R
          the number-density PPE source of docs/method.md §3.3, the first-order wave on the lattice with u = (η/h) sqrt(g h)); \
          each run is compared with the wave it starts. \
          Position errors are given relative to the distance travelled c t, so they measure the celerity.\n\n",
-        sig(w.channel, 3),
         sig(w.celerity, 4),
+        sig(w.channel, 3),
         w.depth,
         w.height,
         sig(w.height / w.depth, 2),

@@ -24,6 +24,11 @@ pub struct StillFigures {
     pub kinetic_quarters: (f64, f64),
     /// Largest rise of any fluid particle above h over the second half, in l0.
     pub surface_rise: f64,
+    /// Mean elevation of the interpolated surface at the end, over the
+    /// lattice columns of the middle half of the tank, in l0: measured from
+    /// the still level the probes use (docs/method.md §8.1: the lattice's
+    /// top row + l0/2, h + l0/2 here), so the lattice at rest reads 0.
+    pub mean_surface: f64,
     /// Fluid particles at the start and the end.
     pub fluid: (usize, usize),
     /// Steps, wall time (s), particles.
@@ -84,6 +89,11 @@ pub struct StillRecorder {
     rho_g_h: f64,
     /// Still-water depth h, m.
     depth: f64,
+    /// Tank width, particle spacing and the level the interpolated surface
+    /// reads at rest (the lattice's top row + l0/2), m.
+    width: f64,
+    spacing: f64,
+    rest_level: f64,
     /// End time of the run, s.
     end: f64,
     /// (t, mean bed pressure / ρ g h) after every step.
@@ -94,6 +104,8 @@ pub struct StillRecorder {
     rise: f64,
     /// Fluid particles and the (depth, p / ρ g h) profile after the last step.
     last: Option<(usize, Vec<(f64, f64)>)>,
+    /// The mean surface elevation after the last step, m.
+    end_surface: f64,
 }
 
 impl StillRecorder {
@@ -117,7 +129,26 @@ impl StillRecorder {
                 .map(|i| (self.depth - p.pos[i].y, p.pressure[i] / self.rho_g_h))
                 .collect();
             self.last = Some((p.count(Kind::Fluid), profile));
+            self.end_surface = self.mean_surface(p);
         }
+    }
+}
+
+impl StillRecorder {
+    /// Mean over the lattice columns of the middle half of the tank of the
+    /// interpolated surface's elevation above its level at rest, m (NaN
+    /// where a column is dry).
+    fn mean_surface(&self, p: &mps_core::Particles) -> f64 {
+        let l0 = self.spacing;
+        let body = mps_cases::probe::main_body(p, l0);
+        let phi = mps_cases::probe::FluidFraction::new(p, &body, l0);
+        let columns = (self.width / l0).round() as i64;
+        let eta: Vec<f64> = (0..=columns)
+            .map(|i| i as f64 * l0)
+            .filter(|x| (x - 0.5 * self.width).abs() <= 0.25 * self.width)
+            .map(|x| phi.surface_at(x).map_or(f64::NAN, |y| y - self.rest_level))
+            .collect();
+        eta.iter().sum::<f64>() / eta.len() as f64
     }
 }
 
@@ -160,11 +191,15 @@ pub fn still_water(
         bottom,
         rho_g_h,
         depth,
+        width,
+        spacing,
+        rest_level: scene.still_level() + 0.5 * spacing,
         end,
         history: Vec::new(),
         kinetic: Vec::new(),
         rise: 0.0,
         last: None,
+        end_surface: f64::NAN,
     };
     let o = suite.run_observed(label, scenes::STILL, &ov, &mut |sim, rec| {
         recorder.observe(sim, rec)
@@ -175,6 +210,7 @@ pub fn still_water(
         kinetic,
         rise,
         last,
+        end_surface,
         ..
     } = recorder;
     let (fluid_end, profile) = last.context("the run ended before its end time")?;
@@ -190,6 +226,7 @@ pub fn still_water(
         noise: std,
         kinetic_quarters: (quarter(0.5, 0.75), quarter(0.75, 1.0 + 1e-9)),
         surface_rise: rise / spacing,
+        mean_surface: end_surface / spacing,
         fluid: (fluid0, fluid_end),
         cost: (steps, o.wall_s, n),
         history,
@@ -349,6 +386,11 @@ fn figures_table(figures: &[(&str, StillFigures)]) -> String {
         &mut t,
         "largest rise of a fluid particle above h (second half)",
         &|f| format!("{} l0", sig(f.surface_rise, 2)),
+    );
+    row(
+        &mut t,
+        "mean elevation of the interpolated surface at the end (middle half of the tank; 0 at rest)",
+        &|f| format!("{:+.3} l0", f.mean_surface),
     );
     row(&mut t, "fluid particles, start → end", &|f| {
         format!("{} → {}", f.fluid.0, f.fluid.1)
