@@ -22,13 +22,20 @@ fn files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 fn main() {
     let here = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets it"));
-    let core = here.join("../mps-core");
+    // Names relative to the workspace root, so the hash does not depend on
+    // where the checkout is.
+    let root = here
+        .parent()
+        .and_then(Path::parent)
+        .expect("the crate sits in <workspace>/crates/")
+        .to_path_buf();
+    let (cases, core) = (root.join("crates/mps-cases"), root.join("crates/mps-core"));
     let inputs = [
-        here.join("src"),
-        here.join("Cargo.toml"),
+        cases.join("src"),
+        cases.join("Cargo.toml"),
         core.join("src"),
         core.join("Cargo.toml"),
-        here.join("../../Cargo.lock"),
+        root.join("Cargo.lock"),
     ];
     let mut all = Vec::new();
     for input in &inputs {
@@ -48,7 +55,7 @@ fn main() {
         }
     };
     for path in &all {
-        let name = path.strip_prefix(&here).unwrap_or(path);
+        let name = path.strip_prefix(&root).unwrap_or(path);
         feed(name.to_string_lossy().as_bytes());
         feed(&fs::read(path).unwrap_or_default());
     }

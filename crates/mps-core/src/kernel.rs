@@ -41,6 +41,18 @@ impl Kernel {
             Kernel::Koshizuka1996 => re / r.max(MIN_DISTANCE_FRACTION * re) - 1.0,
         }
     }
+
+    /// w(√r2): the value of [`Kernel::weight`] at distance √`r2`, without
+    /// the square root for the pairs clearly beyond `re` (most of a
+    /// neighbour list's skin, and of the wider radius's pairs).
+    #[inline]
+    pub fn weight_sq(self, r2: f64, re: f64) -> f64 {
+        // The margin leaves the decision at r = r_e itself to `weight`.
+        if r2 > re * re * (1.0 + 1e-12) {
+            return 0.0;
+        }
+        self.weight(r2.sqrt(), re)
+    }
 }
 
 /// Radii of influence, as multiples of the initial spacing l0.
@@ -123,7 +135,7 @@ fn lattice_sums(kernel: Kernel, l0: f64, re: f64) -> (f64, f64) {
                 continue;
             }
             let r2 = ((ix * ix + iy * iy) as f64) * l0 * l0;
-            let w = kernel.weight(r2.sqrt(), re);
+            let w = kernel.weight_sq(r2, re);
             sw += w;
             sr2w += r2 * w;
         }

@@ -55,7 +55,10 @@ impl Operators {
         let re = self.lattice.re_n;
         let pi = pos[i];
         nbrs.iter()
-            .map(|&j| self.kernel.weight((pos[j as usize] - pi).norm(), re))
+            .map(|&j| {
+                self.kernel
+                    .weight_sq((pos[j as usize] - pi).norm_squared(), re)
+            })
             .sum()
     }
 
@@ -113,7 +116,7 @@ impl Operators {
             let Some(vj) = value(j) else { continue };
             let rij = pos[j] - pi;
             let r2 = rij.norm_squared();
-            let w = self.kernel.weight(r2.sqrt(), re);
+            let w = self.kernel.weight_sq(r2, re);
             if w > 0.0 && r2 > 0.0 {
                 g += rij * ((vj + sign * base) * w / r2);
                 if corrected {
@@ -136,6 +139,47 @@ impl Operators {
         g * scale
     }
 
+    /// The corrected [`GradientForm::Plain`] gradients of both components
+    /// of a vector field, (∇u_x, ∇u_y), in one pass over the neighbours:
+    /// the bits of two calls of [`Operators::gradient`] with `corrected`,
+    /// at half the kernel evaluations. `value(j)` gives u_j (None: j does
+    /// not take part).
+    #[inline]
+    pub fn corrected_gradient_vec(
+        &self,
+        i: usize,
+        pos: &[Vec2],
+        nbrs: &[u32],
+        value: impl Fn(usize) -> Option<Vec2>,
+    ) -> (Vec2, Vec2) {
+        let re = self.lattice.re_n;
+        let pi = pos[i];
+        let base = value(i).expect("the target particle has a value");
+        let (mut gx, mut gy) = (Vec2::zeros(), Vec2::zeros());
+        let mut m = nalgebra::Matrix2::<f64>::zeros();
+        for &j in nbrs {
+            let j = j as usize;
+            let Some(vj) = value(j) else { continue };
+            let rij = pos[j] - pi;
+            let r2 = rij.norm_squared();
+            let w = self.kernel.weight_sq(r2, re);
+            if w > 0.0 && r2 > 0.0 {
+                // As in `gradient`: (φ_j + sign φ_i) w / r², sign = −1.
+                gx += rij * ((vj.x + -1.0 * base.x) * w / r2);
+                gy += rij * ((vj.y + -1.0 * base.y) * w / r2);
+                m += rij * rij.transpose() * (w / r2);
+            }
+        }
+        let scale = DIM / self.lattice.n0;
+        let m = m * scale;
+        if m.determinant() > CORRECTION_MIN_DET {
+            if let Some(c) = m.try_inverse() {
+                return (c * gx * scale, c * gy * scale);
+            }
+        }
+        (gx * scale, gy * scale)
+    }
+
     /// <∇²φ>_i = (2d / (λ n0)) Σ_{j≠i} (φ_j − φ_i) w_ij with the Laplacian
     /// radius (method §2.4, Laplacian).
     #[inline]
@@ -152,7 +196,7 @@ impl Operators {
             .iter()
             .map(|&j| j as usize)
             .filter(|&j| include(j))
-            .map(|j| (field[j] - field[i]) * self.weight_lap((pos[j] - pi).norm()))
+            .map(|j| (field[j] - field[i]) * self.weight_lap_sq((pos[j] - pi).norm_squared()))
             .sum();
         s * self.laplacian_factor()
     }
@@ -172,7 +216,7 @@ impl Operators {
         for &j in nbrs {
             let j = j as usize;
             if include(j) {
-                s += (field[j] - field[i]) * self.weight_lap((pos[j] - pi).norm());
+                s += (field[j] - field[i]) * self.weight_lap_sq((pos[j] - pi).norm_squared());
             }
         }
         s * self.laplacian_factor()
@@ -182,6 +226,12 @@ impl Operators {
     #[inline]
     pub fn weight_lap(&self, r: f64) -> f64 {
         self.kernel.weight(r, self.lattice.re_lap)
+    }
+
+    /// w(√r2) with the Laplacian radius ([`Kernel::weight_sq`]).
+    #[inline]
+    pub fn weight_lap_sq(&self, r2: f64) -> f64 {
+        self.kernel.weight_sq(r2, self.lattice.re_lap)
     }
 
     /// 2d / (λ n0_lap), m⁻².

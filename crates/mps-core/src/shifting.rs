@@ -12,7 +12,7 @@
 
 use crate::config::ConfigError;
 use crate::neighbours::NeighbourList;
-use crate::operators::{GradientForm, Operators};
+use crate::operators::Operators;
 use crate::particles::{Kind, Particles};
 use crate::Vec2;
 use rayon::prelude::*;
@@ -156,7 +156,7 @@ pub fn shifts(
             if r2 == 0.0 {
                 continue;
             }
-            let w = ops.kernel.weight(r2.sqrt(), re);
+            let w = ops.kernel.weight_sq(r2, re);
             n += w;
             wide += rij * w;
             if r2 < rs2 {
@@ -203,12 +203,7 @@ pub fn apply(
         if kind[i] != Kind::Fluid || shift[i] == Vec2::zeros() {
             return;
         }
-        let component = |c: usize| {
-            ops.gradient(i, pos, nb.of(i), GradientForm::Plain, true, |j| {
-                fluid(j).then(|| vel[j][c])
-            })
-        };
-        let (gx, gy) = (component(0), component(1));
+        let (gx, gy) = ops.corrected_gradient_vec(i, pos, nb.of(i), |j| fluid(j).then(|| vel[j]));
         *d = Vec2::new(gx.dot(&shift[i]), gy.dot(&shift[i]));
     });
     particles

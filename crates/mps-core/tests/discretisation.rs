@@ -65,6 +65,33 @@ fn kernel_contract() {
     }
 }
 
+/// `weight_sq` skips the square root beyond r_e: it must give the bits of
+/// `weight(√r²)` everywhere, the last ulps around r_e included.
+#[test]
+fn the_squared_distance_weight_has_the_bits_of_the_weight() {
+    for kernel in KERNELS {
+        for re in [0.021, 0.031, 0.04] {
+            let mut r2s: Vec<f64> = (0..=2000).map(|k| (k as f64 * 1e-3 * re).powi(2)).collect();
+            // The floats next to r_e², where the two cut-offs could disagree.
+            let mut x = re * re;
+            for _ in 0..64 {
+                x = x.next_down();
+            }
+            for _ in 0..128 {
+                r2s.push(x);
+                x = x.next_up();
+            }
+            for r2 in r2s {
+                assert_eq!(
+                    kernel.weight_sq(r2, re).to_bits(),
+                    kernel.weight(r2.sqrt(), re).to_bits(),
+                    "{kernel:?}, r_e = {re}, r² = {r2:e}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn lattice_constants_equal_direct_sums() {
     let l0 = 0.01;
@@ -315,6 +342,54 @@ fn corrected_gradient_is_exact_at_a_free_surface() {
         plain.y / exact.y
     );
     assert!((corrected - exact).norm() < 1e-9 * exact.norm());
+}
+
+/// The shifting's Taylor step takes both velocity components' corrected
+/// gradients in one pass: the bits of two scalar calls, on a perturbed
+/// lattice with edges (one-sided neighbourhoods) and a nonlinear field, and
+/// exact for a linear field at a free surface.
+#[test]
+fn the_vector_gradient_has_the_bits_of_two_scalar_ones() {
+    let l0 = 0.02;
+    let (mut pos, _) = lattice(8, l0);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for p in pos.iter_mut() {
+        *p += Vec2::new(rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2)) * l0;
+    }
+    let u: Vec<Vec2> = pos
+        .iter()
+        .map(|p| Vec2::new((40.0 * p.x).sin() + p.y, p.x * p.y - 3.0 * p.x))
+        .collect();
+    for kernel in KERNELS {
+        let ops = ops_for(kernel, l0, Radii::default());
+        let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.1 * l0);
+        nb.build(&pos);
+        // Every third particle does not take part, as dummies do not.
+        let value = |j: usize| (j % 3 != 1).then(|| u[j]);
+        for i in (0..pos.len()).filter(|i| i % 3 != 1) {
+            let (gx, gy) = ops.corrected_gradient_vec(i, &pos, nb.of(i), value);
+            for (c, g) in [(0, gx), (1, gy)] {
+                let one = ops.gradient(i, &pos, nb.of(i), GradientForm::Plain, true, |j| {
+                    value(j).map(|v| v[c])
+                });
+                assert_eq!(
+                    [g.x.to_bits(), g.y.to_bits()],
+                    [one.x.to_bits(), one.y.to_bits()],
+                    "{kernel:?}, particle {i}, component {c}"
+                );
+            }
+        }
+    }
+    let (full, _) = lattice(8, l0);
+    let half: Vec<Vec2> = full.into_iter().filter(|p| p.y <= 1e-12).collect();
+    let c = half.iter().position(|p| p.norm() < 1e-12).unwrap();
+    let ops = ops_for(Kernel::QuarticSpline, l0, Radii::default());
+    let mut nb = NeighbourList::new(ops.lattice.re_max(), 0.0);
+    nb.build(&half);
+    let lin = |p: &Vec2| Vec2::new(3.0 * p.x - 2.0 * p.y, 0.5 * p.x + 7.0 * p.y);
+    let (gx, gy) = ops.corrected_gradient_vec(c, &half, nb.of(c), |j| Some(lin(&half[j])));
+    assert!((gx - Vec2::new(3.0, -2.0)).norm() < 1e-9, "{gx:?}");
+    assert!((gy - Vec2::new(0.5, 7.0)).norm() < 1e-9, "{gy:?}");
 }
 
 /// The exact projection rests on G = −Dᵀ: Σ_i p_i (D u)_i = −Σ_i u_i·(G p)_i

@@ -95,7 +95,8 @@ impl ApproximateProjection {
                 .filter(|&&j| {
                     let j = j as usize;
                     // The same test as the fill below: an unknown with w > 0.
-                    unknown_of[j] != u32::MAX && ops.weight_lap((pos[j] - pos[i]).norm()) > 0.0
+                    unknown_of[j] != u32::MAX
+                        && ops.weight_lap_sq((pos[j] - pos[i]).norm_squared()) > 0.0
                 })
                 .count();
             *c = k + 1;
@@ -131,7 +132,7 @@ impl ApproximateProjection {
                     if !inp.kind[j].has_pressure() {
                         continue;
                     }
-                    let w = ops.weight_lap((pos[j] - pos[i]).norm());
+                    let w = ops.weight_lap_sq((pos[j] - pos[i]).norm_squared());
                     if w <= 0.0 {
                         continue;
                     }

@@ -18,7 +18,7 @@ use super::{Assembly, PpeInput, PressureProjection};
 use crate::config::ppe::DensityExcess;
 use crate::kernel::Kernel;
 use crate::linsolve::{room, CsrMatrix};
-use crate::neighbours::NeighbourList;
+use crate::neighbours::{par_fill_rows, NeighbourList};
 use crate::operators::{Operators, CORRECTION_MIN_DET, DIM};
 use crate::particles::{Kind, Particles};
 use crate::Vec2;
@@ -62,6 +62,9 @@ pub struct ExactProjection {
     owner: Vec<u32>,
     /// h_d = ρ g (y_wall − y_d) of each dummy with a wall, else 0.
     hydrostatic_offset: Vec<f64>,
+    /// a_ij of every listed pair, at the neighbour list's places (zero
+    /// for the pairs without weight): computed once, read three times.
+    pair_weight: Vec<Vec2>,
     /// M_i⁻¹ of each particle (the identity but at fluid particles).
     minv: Vec<Matrix2<f64>>,
     /// Rows of Ĝ by particle, columns the unknowns.
@@ -85,13 +88,33 @@ thread_local! {
     static SLOTS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// a_ij = r_ij w_ij / |r_ij|² (number-density radius), None outside r_e
-/// and for coincident pairs.
-fn moment_weight(pos: &[Vec2], ops: &Operators, i: usize, j: usize) -> Option<Vec2> {
+/// a_ij = r_ij w_ij / |r_ij|² (number-density radius); zero outside r_e
+/// and for coincident pairs, and only there (|r_ij| w / |r_ij|² cannot
+/// underflow at any spacing a fluid has).
+fn moment_weight(pos: &[Vec2], ops: &Operators, i: usize, j: usize) -> Vec2 {
     let rij = pos[j] - pos[i];
     let r2 = rij.norm_squared();
-    let w = ops.kernel.weight(r2.sqrt(), ops.lattice.re_n);
-    (w > 0.0 && r2 > 0.0).then(|| rij * (w / r2))
+    let w = ops.kernel.weight_sq(r2, ops.lattice.re_n);
+    if w > 0.0 && r2 > 0.0 {
+        rij * (w / r2)
+    } else {
+        Vec2::zeros()
+    }
+}
+
+/// The neighbours of `i` with their a_ij, the pairs without weight left out.
+#[inline]
+fn weighted<'a>(
+    nb: &'a NeighbourList,
+    pair_weight: &'a [Vec2],
+    i: usize,
+) -> impl Iterator<Item = (usize, Vec2)> + 'a {
+    let (s, e) = (nb.offsets[i], nb.offsets[i + 1]);
+    nb.indices[s..e]
+        .iter()
+        .zip(&pair_weight[s..e])
+        .filter(|(_, a)| **a != Vec2::zeros())
+        .map(|(&j, &a)| (j as usize, a))
 }
 
 /// The particle whose unknown p_j stands for (§4.3): itself, a dummy's
@@ -199,6 +222,7 @@ impl ExactProjection {
             relaxation,
             owner: Vec::new(),
             hydrostatic_offset: Vec::new(),
+            pair_weight: Vec::new(),
             minv: Vec::new(),
             g_rows: BlockRows::default(),
             g_cols: Columns::default(),
@@ -252,11 +276,26 @@ impl ExactProjection {
         }));
     }
 
+    /// a_ij of every listed pair ([`moment_weight`]).
+    fn pair_weights(&mut self, inp: &PpeInput<'_>) {
+        let (pos, nb, ops) = (inp.pos, inp.neighbours, inp.ops);
+        let nnz = nb.indices.len();
+        room(&mut self.pair_weight, nnz);
+        self.pair_weight.resize(nnz, Vec2::zeros());
+        self.pair_weight.truncate(nnz);
+        par_fill_rows(&nb.offsets, &mut self.pair_weight[..], |i, row| {
+            for (a, &j) in row.iter_mut().zip(nb.of(i)) {
+                *a = moment_weight(pos, ops, i, j as usize);
+            }
+        });
+    }
+
     /// M_i⁻¹ of each fluid particle (identity elsewhere, or where M_i is
     /// nearly singular): the correction that makes D exact for linear
     /// velocity fields on a one-sided neighbourhood (§4.1).
     fn moment_inverses(&mut self, inp: &PpeInput<'_>) {
         let (pos, nb, kind, ops) = (inp.pos, inp.neighbours, inp.kind, inp.ops);
+        let pair_weight = &self.pair_weight;
         self.minv.clear();
         self.minv.resize(pos.len(), Matrix2::identity());
         self.minv.par_iter_mut().enumerate().for_each(|(i, mi)| {
@@ -264,11 +303,8 @@ impl ExactProjection {
                 return;
             }
             let mut m = Matrix2::<f64>::zeros();
-            for &j in nb.of(i) {
-                let j = j as usize;
-                if let Some(aij) = moment_weight(pos, ops, i, j) {
-                    m += aij * (pos[j] - pos[i]).transpose();
-                }
+            for (j, aij) in weighted(nb, pair_weight, i) {
+                m += aij * (pos[j] - pos[i]).transpose();
             }
             let m = m * (DIM / ops.lattice.n0);
             if m.determinant() > CORRECTION_MIN_DET {
@@ -282,9 +318,10 @@ impl ExactProjection {
     /// Rows of Ĝ by particle column: (column, vector), merged; and the
     /// known part Ĥ_i = Σ_d h_d a_id of each gradient.
     fn gradient_rows(&mut self, inp: &PpeInput<'_>) {
-        let (pos, nb, kind, ops) = (inp.pos, inp.neighbours, inp.kind, inp.ops);
-        let n = pos.len();
+        let (nb, kind) = (inp.neighbours, inp.kind);
+        let n = inp.pos.len();
         let (owner, minv, hydro) = (&self.owner, &self.minv, &self.hydrostatic_offset);
+        let pair_weight = &self.pair_weight;
         self.known.clear();
         self.known.resize(n, Vec2::zeros());
         self.g_rows.fill_with(&mut self.known, |i, row, h| {
@@ -292,16 +329,13 @@ impl ExactProjection {
                 return;
             }
             let mut own = Vec2::zeros();
-            for &j in nb.of(i) {
-                let j = j as usize;
-                if let Some(aij) = moment_weight(pos, ops, i, j) {
-                    own += aij;
-                    if let Some(c) = column(inp, owner, j) {
-                        let gij = minv[j] * aij;
-                        row.push((c, gij));
-                        if kind[j] == Kind::Dummy {
-                            *h += gij * hydro[j];
-                        }
+            for (j, aij) in weighted(nb, pair_weight, i) {
+                own += aij;
+                if let Some(c) = column(inp, owner, j) {
+                    let gij = minv[j] * aij;
+                    row.push((c, gij));
+                    if kind[j] == Kind::Dummy {
+                        *h += gij * hydro[j];
                     }
                 }
             }
@@ -406,7 +440,7 @@ impl ExactProjection {
                     for &v in nb.of(k) {
                         let v = v as usize;
                         if unknown_of[v] != u32::MAX {
-                            let w = ops.weight_lap((pos[v] - pos[k]).norm());
+                            let w = ops.weight_lap_sq((pos[v] - pos[k]).norm_squared());
                             if w > 0.0 {
                                 if unknown_of[v] > u32_u {
                                     add(unknown_of[v], -stab * w);
@@ -484,10 +518,8 @@ impl ExactProjection {
                 continue;
             }
             let mut target = 0.0;
-            for &j in nb.of(k) {
-                if let Some(akj) = moment_weight(inp.pos, ops, k, j as usize) {
-                    target -= (inp.vel[j as usize] - inp.vel[k]).dot(&(minv[k] * akj));
-                }
+            for (j, akj) in weighted(nb, &self.pair_weight, k) {
+                target -= (inp.vel[j] - inp.vel[k]).dot(&(minv[k] * akj));
             }
             target *= c;
             // The density term at fluid particles only: a wall particle's
@@ -541,6 +573,7 @@ impl PressureProjection for ExactProjection {
     /// Assembles A = ĜᵀĜ + ε K and b (§4.2–4.5).
     fn assemble(&mut self, inp: &PpeInput<'_>) {
         self.dummy_owners(inp);
+        self.pair_weights(inp);
         self.moment_inverses(inp);
         self.gradient_rows(inp);
         self.gradient_columns(inp.pos.len());

@@ -305,7 +305,7 @@ pub fn divergence(i: usize, vel: &[Vec2], pos: &[Vec2], nbrs: &[u32], ops: &Oper
         let j = j as usize;
         let rij = pos[j] - pos[i];
         let r2 = rij.norm_squared();
-        let w = ops.kernel.weight(r2.sqrt(), re);
+        let w = ops.kernel.weight_sq(r2, re);
         if w > 0.0 && r2 > 0.0 {
             s += (vel[j] - vel[i]).dot(&rij) * w / r2;
         }
