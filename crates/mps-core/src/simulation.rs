@@ -154,6 +154,11 @@ pub struct Simulation {
     /// The shifts of the step (§3.8); `scratch` holds the velocity change.
     shift_buffer: Vec<Vec2>,
     start_number_density: Vec<f64>,
+    /// The number density where the last step's shift left the particles,
+    /// and those positions (empty when not computed): the next step's n^k,
+    /// unless the particles have moved since.
+    end_number_density: Vec<f64>,
+    end_number_density_at: Vec<Vec2>,
     /// The compression-only term's reference of each particle (§4.4);
     /// empty for the lattice's n0.
     reference_number_density: Vec<f64>,
@@ -180,6 +185,8 @@ impl Simulation {
             scratch: Vec::new(),
             shift_buffer: Vec::new(),
             start_number_density: Vec::new(),
+            end_number_density: Vec::new(),
+            end_number_density_at: Vec::new(),
             reference_number_density: Vec::new(),
             initial_projection_removed: None,
         };
@@ -397,9 +404,22 @@ impl Simulation {
         }
         timing.neighbours += t.elapsed();
         if mixed {
-            // n^k at r^n for the density term of the mixed source.
+            // n^k at r^n for the density term of the mixed source: the
+            // last shift's, if nothing has moved the particles since.
             let t = Instant::now();
-            self.update_number_density();
+            if !self.end_number_density_at.is_empty()
+                && self.end_number_density_at == self.particles.pos
+            {
+                std::mem::swap(
+                    &mut self.particles.number_density,
+                    &mut self.end_number_density,
+                );
+            } else {
+                self.update_number_density();
+            }
+            // The particles keep the last start's values until n* (as
+            // without the cache); the end buffer is free again.
+            self.end_number_density_at.clear();
             std::mem::swap(
                 &mut self.start_number_density,
                 &mut self.particles.number_density,
@@ -578,8 +598,37 @@ impl Simulation {
         );
         if follow {
             self.neighbours.update(&self.particles.pos);
-            self.add_number_density_to_reference(1.0);
+            self.add_end_number_density_to_reference();
         }
+    }
+
+    /// reference_i += n_i at the positions after the shift, fluid particles
+    /// only (§4.4); with the mixed source, n of every particle is kept as
+    /// the next step's n^k (the same bits [`Simulation::predict`] would
+    /// compute there).
+    fn add_end_number_density_to_reference(&mut self) {
+        if !matches!(self.config.ppe.source, crate::ppe::SourceTerm::Mixed { .. }) {
+            self.add_number_density_to_reference(1.0);
+            return;
+        }
+        let (ops, nb, p) = (&self.ops, &self.neighbours, &self.particles);
+        self.end_number_density.clear();
+        self.end_number_density.resize(p.len(), 0.0);
+        self.end_number_density
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, n)| *n = ops.number_density(i, &p.pos, nb.of(i)));
+        self.end_number_density_at.clear();
+        self.end_number_density_at.extend_from_slice(&p.pos);
+        let end = &self.end_number_density;
+        self.reference_number_density
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, r)| {
+                if p.kind[i] == Kind::Fluid {
+                    *r += 1.0 * end[i];
+                }
+            });
     }
 
     /// reference_i += sign · n_i at the current positions, fluid particles
