@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use mps_core::linsolve::MultigridCache;
 use mps_core::{Particles, SimulationState, StepRecord};
 
-pub(crate) use codec::persist_fields;
+pub(crate) use codec::{persist_fields, persist_variants};
 pub use codec::{DecodeError, Decoder, Encoder, Persist};
 
 use crate::output::{write_atomically, OutputError};

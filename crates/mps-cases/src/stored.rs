@@ -26,8 +26,8 @@ pub const SOURCE_FINGERPRINT: &str = env!("MPS_SOURCE_FINGERPRINT");
 /// First bytes of the file.
 const MAGIC: &[u8; 8] = b"MPSRUN1\n";
 
-/// What a run left: its output (None if it was refused before its first
-/// step), why it stopped if it did, and its wall time.
+/// What a run left: its output (a run refused before its first step has
+/// none and is not stored), why it stopped if it did, and its wall time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StoredRun {
     /// [`SOURCE_FINGERPRINT`] of the build that ran it.
@@ -35,7 +35,7 @@ pub struct StoredRun {
     /// The scene's hash ([`crate::run::scene_hash`]).
     pub scene_hash: String,
     /// The summary and series, complete or up to the failed step.
-    pub output: Option<RunOutput>,
+    pub output: RunOutput,
     /// Why the run stopped, if it did.
     pub error: Option<String>,
     /// Wall-clock time of the run, s.

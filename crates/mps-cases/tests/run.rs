@@ -560,7 +560,7 @@ fn a_stored_run_reads_back_equal_and_only_for_its_build_and_scene() {
     let stored = StoredRun {
         fingerprint: SOURCE_FINGERPRINT.to_string(),
         scene_hash: hash.clone(),
-        output: Some(output.clone()),
+        output,
         error: None,
         wall_s: 1.5,
     };

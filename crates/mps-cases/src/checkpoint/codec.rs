@@ -311,6 +311,37 @@ macro_rules! persist_fields {
 }
 pub(crate) use persist_fields;
 
+/// `Persist` for an enum of struct variants: a tag byte (the number given
+/// to each variant), then the variant's fields in the order listed.
+macro_rules! persist_variants {
+    ($ty:ident { $($tag:literal => $variant:ident { $($field:ident),* $(,)? }),* $(,)? }) => {
+        impl $crate::checkpoint::Persist for $ty {
+            fn save(&self, e: &mut $crate::checkpoint::Encoder) {
+                match self {
+                    $($ty::$variant { $($field),* } => {
+                        e.put(&($tag as u8));
+                        $(e.put($field);)*
+                    })*
+                }
+            }
+            fn load(
+                d: &mut $crate::checkpoint::Decoder<'_>,
+            ) -> Result<Self, $crate::checkpoint::DecodeError> {
+                Ok(match d.get::<u8>()? {
+                    $($tag => $ty::$variant { $($field: d.get()?,)* },)*
+                    t => {
+                        return Err(d.error(format!(
+                            "{} tag {t} is not one of its variants",
+                            stringify!($ty)
+                        )))
+                    }
+                })
+            }
+        }
+    };
+}
+pub(crate) use persist_variants;
+
 #[cfg(test)]
 mod tests {
     use super::*;

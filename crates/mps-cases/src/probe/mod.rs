@@ -34,7 +34,7 @@ use std::path::Path;
 use mps_core::Particles;
 use serde::Serialize;
 
-use crate::checkpoint::{Decoder, Encoder, Persist, RestoreError};
+use crate::checkpoint::{persist_variants, Decoder, Encoder, Persist, RestoreError};
 use crate::output::{OutputError, SeriesWriter};
 use crate::scene::{ProbeCheck, ProbeSpec, Scene, SceneError, WallSide};
 
@@ -551,230 +551,34 @@ pub(crate) fn cramer(
 #[cfg(test)]
 mod tests;
 
-/// Field by field with a variant tag first, as `persist_fields!` does for
-/// structs: a stored run's summary reads back equal (`crate::stored`).
-impl Persist for ProbeSummary {
-    fn save(&self, e: &mut Encoder) {
-        match self {
-            ProbeSummary::Crest { name, at, last } => {
-                e.put(&0u8);
-                e.put(name);
-                e.put(at);
-                e.put(last);
-            }
-            ProbeSummary::Runup {
-                name,
-                wall,
-                max_m,
-                max_over_depth,
-                time_of_max,
-            } => {
-                e.put(&1u8);
-                e.put(name);
-                e.put(wall);
-                e.put(max_m);
-                e.put(max_over_depth);
-                e.put(time_of_max);
-            }
-            ProbeSummary::Profile { name, at } => {
-                e.put(&2u8);
-                e.put(name);
-                e.put(at);
-            }
-            ProbeSummary::Pressure {
-                name,
-                point,
-                hydrostatic_pa,
-                last_pa,
-                average,
-            } => {
-                e.put(&3u8);
-                e.put(name);
-                e.put(point);
-                e.put(hydrostatic_pa);
-                e.put(last_pa);
-                e.put(average);
-            }
-            ProbeSummary::SurgeFront { name, at, last } => {
-                e.put(&4u8);
-                e.put(name);
-                e.put(at);
-                e.put(last);
-            }
-            ProbeSummary::Gauge { name, gauges } => {
-                e.put(&5u8);
-                e.put(name);
-                e.put(gauges);
-            }
-            ProbeSummary::WallForce {
-                name,
-                wall,
-                max_n_per_m,
-                time_of_max,
-                hydrostatic_n_per_m,
-                max_over_hydrostatic,
-                last,
-            } => {
-                e.put(&6u8);
-                e.put(name);
-                e.put(wall);
-                e.put(max_n_per_m);
-                e.put(time_of_max);
-                e.put(hydrostatic_n_per_m);
-                e.put(max_over_hydrostatic);
-                e.put(last);
-            }
-            ProbeSummary::WaveFit { name, at, last } => {
-                e.put(&7u8);
-                e.put(name);
-                e.put(at);
-                e.put(last);
-            }
-        }
-    }
-    fn load(d: &mut Decoder<'_>) -> Result<Self, crate::checkpoint::DecodeError> {
-        Ok(match d.get::<u8>()? {
-            0 => ProbeSummary::Crest {
-                name: d.get()?,
-                at: d.get()?,
-                last: d.get()?,
-            },
-            1 => ProbeSummary::Runup {
-                name: d.get()?,
-                wall: d.get()?,
-                max_m: d.get()?,
-                max_over_depth: d.get()?,
-                time_of_max: d.get()?,
-            },
-            2 => ProbeSummary::Profile {
-                name: d.get()?,
-                at: d.get()?,
-            },
-            3 => ProbeSummary::Pressure {
-                name: d.get()?,
-                point: d.get()?,
-                hydrostatic_pa: d.get()?,
-                last_pa: d.get()?,
-                average: d.get()?,
-            },
-            4 => ProbeSummary::SurgeFront {
-                name: d.get()?,
-                at: d.get()?,
-                last: d.get()?,
-            },
-            5 => ProbeSummary::Gauge {
-                name: d.get()?,
-                gauges: d.get()?,
-            },
-            6 => ProbeSummary::WallForce {
-                name: d.get()?,
-                wall: d.get()?,
-                max_n_per_m: d.get()?,
-                time_of_max: d.get()?,
-                hydrostatic_n_per_m: d.get()?,
-                max_over_hydrostatic: d.get()?,
-                last: d.get()?,
-            },
-            7 => ProbeSummary::WaveFit {
-                name: d.get()?,
-                at: d.get()?,
-                last: d.get()?,
-            },
-            t => return Err(d.error(format!("probe summary tag {t} is not 0–7"))),
-        })
-    }
-}
+// Field by field with a variant tag first, as `persist_fields!` does for
+// structs: a stored run's summary reads back equal (`crate::stored`).
+persist_variants!(ProbeSummary {
+    0 => Crest { name, at, last },
+    1 => Runup { name, wall, max_m, max_over_depth, time_of_max },
+    2 => Profile { name, at },
+    3 => Pressure { name, point, hydrostatic_pa, last_pa, average },
+    4 => SurgeFront { name, at, last },
+    5 => Gauge { name, gauges },
+    6 => WallForce {
+        name,
+        wall,
+        max_n_per_m,
+        time_of_max,
+        hydrostatic_n_per_m,
+        max_over_hydrostatic,
+        last,
+    },
+    7 => WaveFit { name, at, last },
+});
 
-/// As [`ProbeSummary`]'s.
-impl Persist for ProbeRecord {
-    fn save(&self, e: &mut Encoder) {
-        match self {
-            ProbeRecord::Crest { name, samples } => {
-                e.put(&0u8);
-                e.put(name);
-                e.put(samples);
-            }
-            ProbeRecord::Runup { name, samples } => {
-                e.put(&1u8);
-                e.put(name);
-                e.put(samples);
-            }
-            ProbeRecord::Profile { name, profiles } => {
-                e.put(&2u8);
-                e.put(name);
-                e.put(profiles);
-            }
-            ProbeRecord::Pressure { name, samples } => {
-                e.put(&3u8);
-                e.put(name);
-                e.put(samples);
-            }
-            ProbeRecord::SurgeFront { name, samples } => {
-                e.put(&4u8);
-                e.put(name);
-                e.put(samples);
-            }
-            ProbeRecord::Gauge {
-                name,
-                x,
-                samples,
-                maxima,
-            } => {
-                e.put(&5u8);
-                e.put(name);
-                e.put(x);
-                e.put(samples);
-                e.put(maxima);
-            }
-            ProbeRecord::WallForce { name, samples } => {
-                e.put(&6u8);
-                e.put(name);
-                e.put(samples);
-            }
-            ProbeRecord::WaveFit { name, samples } => {
-                e.put(&7u8);
-                e.put(name);
-                e.put(samples);
-            }
-        }
-    }
-    fn load(d: &mut Decoder<'_>) -> Result<Self, crate::checkpoint::DecodeError> {
-        Ok(match d.get::<u8>()? {
-            0 => ProbeRecord::Crest {
-                name: d.get()?,
-                samples: d.get()?,
-            },
-            1 => ProbeRecord::Runup {
-                name: d.get()?,
-                samples: d.get()?,
-            },
-            2 => ProbeRecord::Profile {
-                name: d.get()?,
-                profiles: d.get()?,
-            },
-            3 => ProbeRecord::Pressure {
-                name: d.get()?,
-                samples: d.get()?,
-            },
-            4 => ProbeRecord::SurgeFront {
-                name: d.get()?,
-                samples: d.get()?,
-            },
-            5 => ProbeRecord::Gauge {
-                name: d.get()?,
-                x: d.get()?,
-                samples: d.get()?,
-                maxima: d.get()?,
-            },
-            6 => ProbeRecord::WallForce {
-                name: d.get()?,
-                samples: d.get()?,
-            },
-            7 => ProbeRecord::WaveFit {
-                name: d.get()?,
-                samples: d.get()?,
-            },
-            t => return Err(d.error(format!("probe record tag {t} is not 0–7"))),
-        })
-    }
-}
+persist_variants!(ProbeRecord {
+    0 => Crest { name, samples },
+    1 => Runup { name, samples },
+    2 => Profile { name, profiles },
+    3 => Pressure { name, samples },
+    4 => SurgeFront { name, samples },
+    5 => Gauge { name, x, samples, maxima },
+    6 => WallForce { name, samples },
+    7 => WaveFit { name, samples },
+});

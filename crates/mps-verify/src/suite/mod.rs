@@ -470,7 +470,7 @@ fn execute_run(
     let observed = observer.is_some();
     if resume && !observed {
         if let Some(s) = stored::load(&dir, &scene_hash) {
-            return Ok(outcome(s.output, s.error, s.wall_s));
+            return Ok(outcome(Some(s.output), s.error, s.wall_s));
         }
     }
     let result = run(
@@ -482,32 +482,33 @@ fn execute_run(
         },
     );
     let wall_s = start.elapsed().as_secs_f64();
-    let o = match result {
-        Ok(output) => outcome(Some(output), None, wall_s),
+    let (output, error) = match result {
+        Ok(output) => (output, None),
         Err(e @ RunError::Step { .. }) => {
             let error = e.to_string();
             let RunError::Step { output, .. } = e else {
                 unreachable!("matched as a failed step")
             };
-            outcome(Some(*output), Some(error), wall_s)
+            (*output, Some(error))
         }
         Err(e @ (RunError::Scene(_) | RunError::Config { .. })) => {
             return Ok(outcome(None, Some(e.to_string()), wall_s))
         }
         Err(e) => return Err(e).with_context(|| format!("run `{label}`")),
     };
-    if !observed {
-        let s = StoredRun {
-            fingerprint: stored::SOURCE_FINGERPRINT.to_string(),
-            scene_hash,
-            output: o.output.clone(),
-            error: o.error.clone(),
-            wall_s,
-        };
-        stored::store(&dir, &s)
-            .with_context(|| format!("run `{label}`: storing its output in {}", dir.display()))?;
+    if observed {
+        return Ok(outcome(Some(output), error, wall_s));
     }
-    Ok(o)
+    let s = StoredRun {
+        fingerprint: stored::SOURCE_FINGERPRINT.to_string(),
+        scene_hash,
+        output,
+        error,
+        wall_s,
+    };
+    stored::store(&dir, &s)
+        .with_context(|| format!("run `{label}`: storing its output in {}", dir.display()))?;
+    Ok(outcome(Some(s.output), s.error, wall_s))
 }
 
 /// How many of runs needing `bytes` (largest first) can run at once,
