@@ -164,9 +164,9 @@ impl Operators {
             let r2 = rij.norm_squared();
             let w = self.kernel.weight_sq(r2, re);
             if w > 0.0 && r2 > 0.0 {
-                // As in `gradient`: (φ_j + sign φ_i) w / r², sign = −1.
-                gx += rij * ((vj.x + -1.0 * base.x) * w / r2);
-                gy += rij * ((vj.y + -1.0 * base.y) * w / r2);
+                // As in `gradient`: (φ_j + sign φ_i) w / r² with sign = −1, which is φ_j − φ_i bit for bit.
+                gx += rij * ((vj.x - base.x) * w / r2);
+                gy += rij * ((vj.y - base.y) * w / r2);
                 m += rij * rij.transpose() * (w / r2);
             }
         }

@@ -626,7 +626,7 @@ impl Simulation {
             .enumerate()
             .for_each(|(i, r)| {
                 if p.kind[i] == Kind::Fluid {
-                    *r += 1.0 * end[i];
+                    *r += end[i];
                 }
             });
     }

@@ -238,6 +238,9 @@ pub trait PressureProjection {
 }
 
 /// The projection of a simulation, chosen once from the options.
+// One per simulation, made once and never moved on the step's path: the
+// size of the exact projection's buffers' headers does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum PpeSystem {
     /// [`Projection::Approximate`].
