@@ -8,7 +8,7 @@
 //! cargo run --release -p mps-core --example profile_step -- \
 //!     [--sizes 2k,10k,50k] [--threads 1,2] [--steps 200] [--settle 20] \
 //!     [--solver pcg|cholesky] [--preconditioner jacobi|amg] [--tolerance 1e-8] \
-//!     [--projection approximate|mixed|exact]
+//!     [--projection approximate|mixed|exact|default]
 //! ```
 //!
 //! Every tank is 2:1 (width = 2 × depth), walls 1.2 × depth high, with the
@@ -22,7 +22,10 @@
 //! `--projection mixed` (or `approximate`) is the approximate projection with the mixed source
 //! (γ = 0.2), `exact` the exact projection with that source
 //! (`ppe::Projection::Exact`, negative pressures kept): the pair compares the
-//! two projections at the same source.
+//! two projections at the same source. `default` is the solver's default,
+//! the consistent scheme (`Method::default()`, `docs/method.md` §7.7: the
+//! exact projection with the mixed source and advective shifting, which is
+//! nearly idle in still water since it scales with |u| Δt).
 //! Sizes: 2k, 10k, 50k, 100k, 200k, 500k, 1m.
 
 mod support;
@@ -50,13 +53,17 @@ fn tank(per_depth: usize, pr: Protocol) -> Simulation {
     let depth = 0.5;
     let l0 = depth / per_depth as f64;
     let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
-    cfg.method = cfg.method.with_paper_scheme();
-    cfg.ppe.solver = pr.solver;
-    if let Some(projection) = pr.projection {
-        cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
-        cfg.ppe.projection = projection;
-        cfg.ppe.clamp_negative = projection == Projection::Approximate;
+    match pr.projection {
+        Scheme::Paper => cfg.method = cfg.method.with_paper_scheme(),
+        Scheme::PaperWith(projection) => {
+            cfg.method = cfg.method.with_paper_scheme();
+            cfg.ppe.source = SourceTerm::Mixed { gamma: 0.2 };
+            cfg.ppe.projection = projection;
+            cfg.ppe.clamp_negative = projection == Projection::Approximate;
+        }
+        Scheme::Default => {}
     }
+    cfg.ppe.solver = pr.solver;
     let layers = dummy_layers_for(cfg.radii.number_density.max(cfg.radii.laplacian));
     let p = still_water_tank(2.0 * depth, depth, 1.2 * depth, l0, layers);
     Simulation::new(p, cfg).expect("valid config")
@@ -116,9 +123,18 @@ struct Protocol {
     settle: usize,
     steps: usize,
     solver: LinearSolver,
-    /// None: the defaults (the number-density source of `docs/method.md` §3.3); Some: that projection with the
-    /// mixed source.
-    projection: Option<Projection>,
+    projection: Scheme,
+}
+
+/// The scheme of a run.
+#[derive(Debug, Clone, Copy)]
+enum Scheme {
+    /// The paper's (the number-density source of `docs/method.md` §3.3).
+    Paper,
+    /// The paper's with this projection and the mixed source.
+    PaperWith(Projection),
+    /// The solver's default (`Method::default()`).
+    Default,
 }
 
 fn run(size: &'static str, per_depth: usize, threads: usize, pr: Protocol) -> Row {
@@ -208,6 +224,8 @@ enum ProjectionArg {
     Mixed,
     /// The exact projection with the mixed source.
     Exact,
+    /// The solver's default, the consistent scheme.
+    Default,
 }
 
 /// Profiles the time step on still-water tanks (see the module docs).
@@ -234,7 +252,7 @@ struct Args {
     /// CG relative tolerance (default: the solver's).
     #[arg(long)]
     tolerance: Option<f64>,
-    /// Projection (default: the solver's, number-density source).
+    /// Projection (default: the paper's scheme, number-density source).
     #[arg(long, value_enum)]
     projection: Option<ProjectionArg>,
 }
@@ -257,10 +275,12 @@ fn protocol(args: &Args) -> Protocol {
         settle: args.settle,
         steps: args.steps,
         solver: LinearSolver::default(),
-        projection: args.projection.map(|p| match p {
-            ProjectionArg::Mixed => Projection::Approximate,
-            ProjectionArg::Exact => Projection::exact(),
-        }),
+        projection: match args.projection {
+            None => Scheme::Paper,
+            Some(ProjectionArg::Mixed) => Scheme::PaperWith(Projection::Approximate),
+            Some(ProjectionArg::Exact) => Scheme::PaperWith(Projection::exact()),
+            Some(ProjectionArg::Default) => Scheme::Default,
+        },
     };
     let preconditioner = match args.preconditioner {
         PreconditionerArg::Jacobi => Preconditioner::Jacobi,
