@@ -53,7 +53,7 @@ fn tank(per_depth: usize, pr: Protocol) -> Simulation {
     let depth = 0.5;
     let l0 = depth / per_depth as f64;
     let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81 * depth).sqrt());
-    match pr.projection {
+    match pr.scheme {
         Scheme::Paper => cfg.method = cfg.method.with_paper_scheme(),
         Scheme::PaperWith(projection) => {
             cfg.method = cfg.method.with_paper_scheme();
@@ -123,7 +123,7 @@ struct Protocol {
     settle: usize,
     steps: usize,
     solver: LinearSolver,
-    projection: Scheme,
+    scheme: Scheme,
 }
 
 /// The scheme of a run.
@@ -261,8 +261,8 @@ fn main() {
     let args = Args::parse();
     let pr = protocol(&args);
     println!(
-        "solver {:?}, projection {:?}, {} settling steps, {} measured steps",
-        pr.solver, pr.projection, pr.settle, pr.steps
+        "solver {:?}, scheme {:?}, {} settling steps, {} measured steps",
+        pr.solver, pr.scheme, pr.settle, pr.steps
     );
     let rows = table(&args.sizes, &args.threads, pr);
     print_fits(&rows, &args.threads);
@@ -275,7 +275,7 @@ fn protocol(args: &Args) -> Protocol {
         settle: args.settle,
         steps: args.steps,
         solver: LinearSolver::default(),
-        projection: match args.projection {
+        scheme: match args.projection {
             None => Scheme::Paper,
             Some(ProjectionArg::Mixed) => Scheme::PaperWith(Projection::Approximate),
             Some(ProjectionArg::Exact) => Scheme::PaperWith(Projection::exact()),

@@ -15,6 +15,18 @@ pub const DIM: f64 = 2.0;
 /// neighbours on one line only has 0).
 pub const CORRECTION_MIN_DET: f64 = 0.05;
 
+/// C = M̂⁻¹ for the normalised moment matrix M̂ = (d/n0) Σ w r_ij r_ijᵀ / |r_ij|²
+/// (the identity on the full lattice), or None where M̂ is nearly singular
+/// (det M̂ ≤ [`CORRECTION_MIN_DET`]) and the plain operator is kept.
+#[inline]
+pub(crate) fn moment_correction(m: nalgebra::Matrix2<f64>) -> Option<nalgebra::Matrix2<f64>> {
+    if m.determinant() > CORRECTION_MIN_DET {
+        m.try_inverse()
+    } else {
+        None
+    }
+}
+
 /// The operator weights: kernel, radii, n0 and λ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Operators {
@@ -129,11 +141,8 @@ impl Operators {
             // C = (d/n0 · M)⁻¹ is the identity on the full lattice; it restores
             // exactness for linear fields where the neighbourhood is truncated
             // (free surface). Nearly degenerate neighbourhoods keep C = I.
-            let m = m * scale;
-            if m.determinant() > CORRECTION_MIN_DET {
-                if let Some(c) = m.try_inverse() {
-                    return c * g * scale;
-                }
+            if let Some(c) = moment_correction(m * scale) {
+                return c * g * scale;
             }
         }
         g * scale
@@ -171,13 +180,10 @@ impl Operators {
             }
         }
         let scale = DIM / self.lattice.n0;
-        let m = m * scale;
-        if m.determinant() > CORRECTION_MIN_DET {
-            if let Some(c) = m.try_inverse() {
-                return (c * gx * scale, c * gy * scale);
-            }
+        match moment_correction(m * scale) {
+            Some(c) => (c * gx * scale, c * gy * scale),
+            None => (gx * scale, gy * scale),
         }
-        (gx * scale, gy * scale)
     }
 
     /// <∇²φ>_i = (2d / (λ n0)) Σ_{j≠i} (φ_j − φ_i) w_ij with the Laplacian

@@ -165,6 +165,13 @@ pub struct Simulation {
     initial_projection_removed: Option<f64>,
 }
 
+/// n_i of every particle at `pos` into `out` (one per particle).
+fn number_density_into(ops: &Operators, nb: &NeighbourList, pos: &[Vec2], out: &mut [f64]) {
+    out.par_iter_mut()
+        .enumerate()
+        .for_each(|(i, n)| *n = ops.number_density(i, pos, nb.of(i)));
+}
+
 impl Simulation {
     /// A simulation of `particles` with `config` (validated here unless it
     /// is a [`crate::ValidConfig`]).
@@ -294,12 +301,8 @@ impl Simulation {
 
     /// Number density of every particle at the current positions.
     fn update_number_density(&mut self) {
-        let (ops, nb, pos) = (&self.ops, &self.neighbours, &self.particles.pos);
-        self.particles
-            .number_density
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, n)| *n = ops.number_density(i, pos, nb.of(i)));
+        let p = &mut self.particles;
+        number_density_into(&self.ops, &self.neighbours, &p.pos, &mut p.number_density);
     }
 
     /// Advances one step of Δt from [`Simulation::next_dt`].
@@ -611,13 +614,14 @@ impl Simulation {
             self.add_number_density_to_reference(1.0);
             return;
         }
-        let (ops, nb, p) = (&self.ops, &self.neighbours, &self.particles);
-        self.end_number_density.clear();
+        let p = &self.particles;
         self.end_number_density.resize(p.len(), 0.0);
-        self.end_number_density
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, n)| *n = ops.number_density(i, &p.pos, nb.of(i)));
+        number_density_into(
+            &self.ops,
+            &self.neighbours,
+            &p.pos,
+            &mut self.end_number_density,
+        );
         self.end_number_density_at.clear();
         self.end_number_density_at.extend_from_slice(&p.pos);
         let end = &self.end_number_density;

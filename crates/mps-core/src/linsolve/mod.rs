@@ -211,7 +211,7 @@ pub(crate) fn room<T>(v: &mut Vec<T>, n: usize) {
 
 /// Length `n` for a buffer that the caller overwrites entirely: only the
 /// part beyond the old length is initialised.
-fn set_len_for_overwrite<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
+pub(crate) fn set_len_for_overwrite<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
     if v.len() >= n {
         v.truncate(n);
     } else {

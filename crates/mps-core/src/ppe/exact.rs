@@ -17,9 +17,9 @@ use super::block_rows::BlockRows;
 use super::{Assembly, PpeInput, PressureProjection};
 use crate::config::ppe::DensityExcess;
 use crate::kernel::Kernel;
-use crate::linsolve::{room, CsrMatrix};
+use crate::linsolve::{room, set_len_for_overwrite, CsrMatrix};
 use crate::neighbours::{par_fill_rows, NeighbourList};
-use crate::operators::{Operators, CORRECTION_MIN_DET, DIM};
+use crate::operators::{moment_correction, Operators, DIM};
 use crate::particles::{Kind, Particles};
 use crate::Vec2;
 use nalgebra::Matrix2;
@@ -279,10 +279,7 @@ impl ExactProjection {
     /// a_ij of every listed pair ([`moment_weight`]).
     fn pair_weights(&mut self, inp: &PpeInput<'_>) {
         let (pos, nb, ops) = (inp.pos, inp.neighbours, inp.ops);
-        let nnz = nb.indices.len();
-        room(&mut self.pair_weight, nnz);
-        self.pair_weight.resize(nnz, Vec2::zeros());
-        self.pair_weight.truncate(nnz);
+        set_len_for_overwrite(&mut self.pair_weight, nb.indices.len(), Vec2::zeros());
         par_fill_rows(&nb.offsets, &mut self.pair_weight[..], |i, row| {
             for (a, &j) in row.iter_mut().zip(nb.of(i)) {
                 *a = moment_weight(pos, ops, i, j as usize);
@@ -306,11 +303,8 @@ impl ExactProjection {
             for (j, aij) in weighted(nb, pair_weight, i) {
                 m += aij * (pos[j] - pos[i]).transpose();
             }
-            let m = m * (DIM / ops.lattice.n0);
-            if m.determinant() > CORRECTION_MIN_DET {
-                if let Some(inv) = m.try_inverse() {
-                    *mi = inv;
-                }
+            if let Some(inv) = moment_correction(m * (DIM / ops.lattice.n0)) {
+                *mi = inv;
             }
         });
     }
