@@ -7,7 +7,7 @@
 //! ```text
 //! cargo run --release -p mps-core --example profile_step -- \
 //!     [--sizes 2k,10k,50k] [--threads 1,2] [--steps 200] [--settle 20] \
-//!     [--solver pcg|cholesky] [--preconditioner jacobi|amg|laplacian] [--tolerance 1e-8] \
+//!     [--solver pcg|cholesky] [--preconditioner jacobi|amg] [--tolerance 1e-8] \
 //!     [--projection approximate|mixed|exact|default]
 //! ```
 //!
@@ -18,8 +18,7 @@
 //! preconditioner unless `--preconditioner jacobi`, warm start). The first
 //! `--settle` steps from the initial lattice are run but not measured.
 //! `--solver`, `--preconditioner` and `--tolerance` change only
-//! `cfg.ppe.solver` (`amg` = `Preconditioner::SmoothedAggregation`, `laplacian` =
-//! `Preconditioner::LaplacianAggregation`).
+//! `cfg.ppe.solver` (`amg` = `Preconditioner::SmoothedAggregation`).
 //! `--projection mixed` (or `approximate`) is the approximate projection with the mixed source
 //! (γ = 0.2), `exact` the exact projection with that source
 //! (`ppe::Projection::Exact`, negative pressures kept): the pair compares the
@@ -215,9 +214,6 @@ enum PreconditionerArg {
     /// Smoothed-aggregation multigrid.
     #[value(alias = "smoothed_aggregation")]
     Amg,
-    /// Smoothed-aggregation multigrid on the compact Laplacian surrogate.
-    #[value(alias = "laplacian_aggregation")]
-    Laplacian,
 }
 
 /// The projection of `--projection`.
@@ -289,7 +285,6 @@ fn protocol(args: &Args) -> Protocol {
     let preconditioner = match args.preconditioner {
         PreconditionerArg::Jacobi => Preconditioner::Jacobi,
         PreconditionerArg::Amg => Preconditioner::SmoothedAggregation,
-        PreconditionerArg::Laplacian => Preconditioner::LaplacianAggregation,
     };
     if let SolverArg::Cholesky = args.solver {
         pr.solver = LinearSolver::Cholesky;

@@ -77,7 +77,7 @@ fn manufactured_solution_is_recovered() {
         .zip(&p_true)
         .map(|(&i, t)| (pressure[i as usize] - t).abs())
         .fold(0.0, f64::max);
-    let levels = sys.assembly.system.multigrid_levels(AMG);
+    let levels = sys.assembly.system.multigrid_levels();
     println!(
         "{m} unknowns, levels {levels:?}, {} iterations, residual {:.1e}, max error {err:.2e} Pa",
         info.iterations, info.residual
@@ -114,7 +114,7 @@ fn iterations_stay_flat_as_n_grows() {
         sys.assembly.system.rhs.copy_from_slice(&b);
         let mut pressure = vec![0.0; p.len()];
         let info = sys.solve(&cg(1e-8, AMG), &mut pressure).expect("solves");
-        let levels = sys.assembly.system.multigrid_levels(AMG);
+        let levels = sys.assembly.system.multigrid_levels();
         pressure.iter_mut().for_each(|v| *v = 0.0);
         let jacobi = sys
             .solve(&cg(1e-8, Preconditioner::Jacobi), &mut pressure)

@@ -160,13 +160,6 @@ pub enum Preconditioner {
     /// than Jacobi from 2 k particles up (reports/performance.md).
     #[default]
     SmoothedAggregation,
-    /// The same multigrid built on a compact surrogate of the matrix that
-    /// the projection supplies (`docs/method.md` §5): for the exact
-    /// projection the MPS Laplacian of its unknowns, about a quarter of
-    /// ĜᵀĜ's entries, so the setup and the cycles are cheaper while CG
-    /// still solves ĜᵀĜ + εL to the tolerance. The approximate projection's
-    /// matrix is that Laplacian already: there it is `smoothed_aggregation`.
-    LaplacianAggregation,
 }
 
 /// The linear solver of the PPE.

@@ -24,21 +24,6 @@ use crate::{LinearSolver, Preconditioner};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
-/// The matrix and diagonal the multigrid of `pre` is built on: the
-/// surrogate for [`Preconditioner::LaplacianAggregation`] when the
-/// projection filled one of the right size, else the matrix. A macro of
-/// field accesses, so that the hierarchy stays borrowable beside them.
-macro_rules! multigrid_matrix {
-    ($pre:expr, $sys:expr) => {
-        if $pre == Preconditioner::LaplacianAggregation && $sys.surrogate.n() == $sys.rhs.len() {
-            (&$sys.surrogate, &$sys.surrogate_diag[..])
-        } else {
-            (&$sys.matrix, &$sys.diag[..])
-        }
-    };
-}
-pub(super) use multigrid_matrix;
-
 /// A failed linear solve.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolveError {
@@ -78,13 +63,6 @@ pub struct LinearSystem {
     /// The solution x; its value on entry to [`LinearSystem::solve`] is
     /// the initial guess of CG.
     pub x: Vec<f64>,
-    /// The compact matrix on which [`Preconditioner::LaplacianAggregation`]
-    /// builds its hierarchy, symmetric, over the same unknowns; the
-    /// projection fills it when that preconditioner is asked for, and an
-    /// empty one stands for [`LinearSystem::matrix`] itself.
-    pub surrogate: CsrMatrix,
-    /// The diagonal of [`LinearSystem::surrogate`].
-    pub surrogate_diag: Vec<f64>,
     r: Vec<f64>,
     z: Vec<f64>,
     p: Vec<f64>,
@@ -158,9 +136,8 @@ impl LinearSystem {
     /// nothing for Jacobi) and records how long that took.
     fn set_up(&mut self, pre: Preconditioner) -> Result<(), SolveError> {
         let t = Instant::now();
-        if pre != Preconditioner::Jacobi {
-            let (a, d) = multigrid_matrix!(pre, self);
-            self.amg.setup(a, d)?;
+        if pre == Preconditioner::SmoothedAggregation {
+            self.amg.setup(&self.matrix, &self.diag)?;
         }
         self.setup_time = t.elapsed();
         Ok(())
@@ -172,13 +149,10 @@ impl LinearSystem {
         self.setup_time
     }
 
-    /// (unknowns, nonzeros) of each multigrid level of the last setup with
-    /// `pre` (empty for Jacobi).
-    pub fn multigrid_levels(&self, pre: Preconditioner) -> Vec<(usize, usize)> {
-        if pre == Preconditioner::Jacobi {
-            return Vec::new();
-        }
-        self.amg.shape(multigrid_matrix!(pre, self).0)
+    /// (unknowns, nonzeros) of each multigrid level of the last setup
+    /// (empty unless [`Preconditioner::SmoothedAggregation`] was used).
+    pub fn multigrid_levels(&self) -> Vec<(usize, usize)> {
+        self.amg.shape(&self.matrix)
     }
 
     /// What the multigrid preconditioner carries from one solve to the
@@ -206,10 +180,9 @@ impl LinearSystem {
                     *zi = ri / di;
                 }
             }
-            Preconditioner::SmoothedAggregation | Preconditioner::LaplacianAggregation => {
-                self.set_up(pre)?;
-                let (a, _) = multigrid_matrix!(pre, self);
-                self.amg.apply(a, r, z);
+            Preconditioner::SmoothedAggregation => {
+                self.amg.setup(&self.matrix, &self.diag)?;
+                self.amg.apply(&self.matrix, r, z);
             }
         }
         Ok(())

@@ -1,6 +1,6 @@
 //! The preconditioned conjugate gradient (`docs/method.md` §5).
 
-use super::{dot, multigrid_matrix, CsrMatrix, LinearSystem, SolveError};
+use super::{dot, CsrMatrix, LinearSystem, SolveError};
 use crate::neighbours::BLOCK;
 use crate::Preconditioner;
 use rayon::prelude::*;
@@ -39,7 +39,6 @@ impl LinearSystem {
             .zip(b.par_iter().zip(q.par_iter()))
             .for_each(|(ri, (bi, qi))| *ri = bi - qi);
         let diag = &self.diag;
-        let (pre_matrix, _) = multigrid_matrix!(pre, self);
         let amg = &mut self.amg;
         let mut precondition = |r: &[f64], z: &mut [f64]| match pre {
             Preconditioner::Jacobi => {
@@ -47,9 +46,7 @@ impl LinearSystem {
                     .zip(r.par_iter().zip(diag.par_iter()))
                     .for_each(|(zi, (ri, di))| *zi = ri / di);
             }
-            Preconditioner::SmoothedAggregation | Preconditioner::LaplacianAggregation => {
-                amg.apply(pre_matrix, r, z)
-            }
+            Preconditioner::SmoothedAggregation => amg.apply(a, r, z),
         };
         precondition(r, z);
         p.copy_from_slice(z);

@@ -75,12 +75,8 @@ pub struct ExactProjection {
     known: Vec<Vec2>,
     /// d / n0, the factor from Ĝ to G.
     gradient_scale: f64,
-    /// Upper triangles (columns ≥ the row) of the rows of ĜᵀĜ + ε K; then
-    /// the rows of the Laplacian surrogate, if asked for.
+    /// Upper triangles (columns ≥ the row) of the rows of ĜᵀĜ + ε K.
     rows: BlockRows<(u32, f64)>,
-    /// Whether the assembly also writes the Laplacian surrogate (§5) for
-    /// [`crate::Preconditioner::LaplacianAggregation`].
-    surrogate: bool,
     /// Scratch: fill cursors of Ĝ's columns, then per row of ĜᵀĜ the
     /// entries of its lower triangle and their fill cursor.
     lower: Vec<usize>,
@@ -215,13 +211,6 @@ impl ExactProjection {
         }
     }
 
-    /// The same projection, also assembling the compact Laplacian that
-    /// [`crate::Preconditioner::LaplacianAggregation`] builds its multigrid
-    /// on (§5) when `surrogate` holds.
-    pub fn with_surrogate(self, surrogate: bool) -> Self {
-        Self { surrogate, ..self }
-    }
-
     /// The projection with stabilisation ε (§4.5), the weight γ of the
     /// compression-only density term (§4.4) and that term's relaxation.
     pub fn new(stabilisation: f64, gamma: f64, relaxation: f64) -> Self {
@@ -240,7 +229,6 @@ impl ExactProjection {
             known: Vec::new(),
             gradient_scale: 0.0,
             rows: BlockRows::default(),
-            surrogate: false,
             lower: Vec::new(),
         }
     }
@@ -468,59 +456,6 @@ impl ExactProjection {
         asm.system.diagonal_from_matrix();
     }
 
-    /// The surrogate of §5: the MPS Laplacian (weights of r_e,lap) among
-    /// the unknowns that are particles themselves, fluid and wet wall. A
-    /// dummy is left out (its pressure follows its wall's); a neighbour
-    /// without pressure (a fluid or wall particle that is no unknown, a
-    /// dummy without a wet wall) and, at a fluid particle, the missing
-    /// support n0_lap − Σ_j w_ij count as ghosts at p = 0 on the diagonal.
-    /// Symmetric to the bit (w_ij = w_ji), a graph Laplacian plus a
-    /// non-negative diagonal, about a quarter of ĜᵀĜ's entries.
-    fn laplacian_surrogate(&mut self, inp: &PpeInput<'_>) {
-        let (pos, nb, kind, ops) = (inp.pos, inp.neighbours, inp.kind, inp.ops);
-        let asm = &mut self.assembly;
-        let (unknown_of, particle_of) = (&asm.unknown_of, &asm.particle_of);
-        let (owner, n0) = (&self.owner, ops.lattice.n0_lap);
-        self.rows.fill(particle_of.len(), |u, row| {
-            let k = particle_of[u] as usize;
-            let (mut diag, mut support) = (0.0, 0.0);
-            for &v in nb.of(k) {
-                let v = v as usize;
-                let w = ops.weight_lap_sq((pos[v] - pos[k]).norm_squared());
-                if v == k || w <= 0.0 {
-                    continue;
-                }
-                support += w;
-                match (kind[v], unknown_of[v]) {
-                    (Kind::Dummy, _) => {
-                        if owner[v] == u32::MAX {
-                            diag += w;
-                        }
-                    }
-                    (_, u32::MAX) => diag += w,
-                    (_, c) => {
-                        row.push((c, -w));
-                        diag += w;
-                    }
-                }
-            }
-            if kind[k] == Kind::Fluid {
-                diag += (n0 - support).max(0.0);
-            }
-            row.push((u as u32, diag));
-            // Each neighbour is listed once: the columns are unique.
-            row.sort_unstable_by_key(|e| e.0);
-        });
-        let a = &mut asm.system.surrogate;
-        a.clear();
-        for row in self.rows.iter() {
-            a.push_row(row);
-        }
-        let d = &mut asm.system.surrogate_diag;
-        d.clear();
-        d.extend((0..a.n()).map(|u| a.diagonal(u)));
-    }
-
     /// b_u = (ρ/Δt)(n0/d)² target_u − (ĜᵀĤ)_u, the target −D u* plus the
     /// compression-only density term at the fluid particles (§4.4).
     fn source_term(&mut self, inp: &PpeInput<'_>) {
@@ -637,11 +572,6 @@ impl PressureProjection for ExactProjection {
         self.gradient_rows(inp);
         self.gradient_columns(inp.pos.len());
         self.normal_matrix(inp);
-        if self.surrogate {
-            self.laplacian_surrogate(inp);
-        } else {
-            self.assembly.system.surrogate.clear();
-        }
         self.source_term(inp);
         // No pinning: a group with a free surface or a wall has no null space
         // to remove, since a constant pressure then moves the particles whose

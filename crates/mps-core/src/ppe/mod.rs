@@ -273,14 +273,7 @@ impl PpeSystem {
                 SourceTerm::Mixed { gamma },
             ) => PpeSystem::Exact(
                 ExactProjection::new(stabilisation, gamma, ppe.relaxation)
-                    .with_density_excess(density_excess)
-                    .with_surrogate(matches!(
-                        ppe.solver,
-                        LinearSolver::ConjugateGradient {
-                            preconditioner: Preconditioner::LaplacianAggregation,
-                            ..
-                        }
-                    )),
+                    .with_density_excess(density_excess),
             ),
             (Projection::Exact { .. }, SourceTerm::NumberDensity) => {
                 unreachable!(
