@@ -77,7 +77,7 @@ pub struct ConvergenceResult {
     pub height: f64,
     /// Round-off spread of R/h at [`STUDY_RATIO`] from the run-up page, h.
     pub spread: Option<f64>,
-    /// Spacing of the run-up page's ensemble, m.
+    /// Spacing of the run-up page's long-tank ensemble, m.
     pub runup_spacing: f64,
     /// The channel run at the finest spacing (the stability page reports it).
     pub finest_channel: Outcome,
@@ -190,7 +190,7 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         theory_x: x0 + crate::theory::celerity(g, depth, height),
         height,
         spread,
-        runup_spacing: suite.profile.runup_spacing,
+        runup_spacing: suite.profile.long_runup_spacing,
         finest_channel,
     })
 }
@@ -235,8 +235,8 @@ pub fn render(
          surface (docs/method.md §8.5; theory: x0 = {} m, A = {} m). \
          Observed order p = ln((f1 − f2)/(f2 − f3)) / ln r; Richardson estimate f3 + (f3 − f2)/(r^p − 1); \
          GCI of the finest grid with Fs = 1.25 (Roache 1998; Celik et al. 2008; docs/method.md §9). The solver's default scheme (docs/method.md §7.7), otherwise as in the run-up and channel pages. \
-         A single run is uncertain by its round-off spread (run-up page: R/h from three PPE solver variants, measured with the paper's \
-         scheme in the 3 m tank, the one run-up spread the suite measures); {}\n\n",
+         A single run is uncertain by its round-off spread (run-up page: R/h from three PPE solver variants in the long tank with the \
+         default scheme, the runs of this study); {}\n\n",
         sp.iter().map(|s| sig(*s, 3)).collect::<Vec<_>>().join(", "),
         sig(r.ratio, 3),
         r.lab_runup,

@@ -73,6 +73,10 @@ pub struct Profile {
     /// H/h at which the run-up is repeated with the solver variants of
     /// [`SOLVER_VARIANTS`] (its round-off error bar).
     pub runup_ensemble_grid: Vec<f64>,
+    /// H/h at which the long-tank sweep of the default scheme is repeated
+    /// with [`SOLVER_VARIANTS`] (the headline's round-off error bar; it
+    /// holds [`runup::STUDY_RATIO`], the convergence study's).
+    pub long_runup_ensemble_grid: Vec<f64>,
     /// Spacing of the long-tank run-up sweep (docs/method.md §7.5), m.
     pub long_runup_spacing: f64,
     /// H/h of the long-tank sweep (gaps ≤ 0.05; its RMSE covers the
@@ -112,6 +116,7 @@ impl Profile {
             runup_spacing: 0.025,
             runup_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
             runup_ensemble_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
+            long_runup_ensemble_grid: vec![0.33, 0.41, 0.49, 0.57],
             long_runup_spacing: 0.025,
             long_runup_grid: vec![0.29, 0.33, 0.37, 0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
             long_channel_spacing: 0.5 / 11.0,
@@ -142,6 +147,7 @@ impl Profile {
             // H = 4 l0 from H/h = 0.41 up, so that it adds about 30 s.
             long_runup_spacing: 0.05,
             long_runup_grid: vec![0.41, 0.45, 0.49, 0.53, 0.57, 0.61],
+            long_runup_ensemble_grid: vec![0.41, 0.53],
             // The coarsest spacing for H = 0.2 m (4 particles per H); one
             // variant (a two-member spread) keeps the long channel near 70 s.
             long_channel_spacing: 0.05,

@@ -3,8 +3,9 @@
 //! and %, §9).
 //!
 //! Two tanks: the paper's 3 m tank (the reproduction) and the long tank of
-//! §7.5 that holds the whole wave (the headline). [`compute`] runs both
-//! sweeps and the 3 m tank's round-off ensemble, each run read by the
+//! §7.5 that holds the whole wave (the headline). [`compute`] runs the
+//! sweeps and the round-off ensembles of the 3 m tank (paper's scheme) and
+//! of the long tank (default scheme), each run read by the
 //! interpolated-surface probe and the former particle-top probe, and
 //! returns a [`RunupResult`]; [`render`] writes `runup.md` and `runup.png`
 //! from it.
@@ -156,16 +157,20 @@ impl Tank {
     }
 }
 
-/// The 3 m tank's run at H/h = `ratio` and `spacing` with the solver
-/// variant (`tag`, `set`) of [`SOLVER_VARIANTS`].
-fn ensemble_spec(ratio: f64, spacing: f64, tag: &str, set: &str) -> anyhow::Result<RunSpec> {
-    let mut spec = Tank::Paper.spec(ratio, spacing, Scheme::Paper)?;
+/// The run of `tank` and `scheme` at H/h = `ratio` and `spacing` with the
+/// solver variant (`tag`, `set`) of [`SOLVER_VARIANTS`].
+fn ensemble_spec(
+    (tank, ratio, spacing, scheme): (Tank, f64, f64, Scheme),
+    tag: &str,
+    set: &str,
+) -> anyhow::Result<RunSpec> {
+    let mut spec = tank.spec(ratio, spacing, scheme)?;
     spec.label = format!("{}_{tag}", spec.label);
     spec.overrides.push(set.to_string());
     Ok(spec)
 }
 
-/// The page's runs: both sweeps, then the ensemble.
+/// The page's runs: the sweeps, then the ensembles.
 pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
     let mut specs = Vec::new();
     for (tank, grid, spacing, scheme) in sweeps(p) {
@@ -173,12 +178,35 @@ pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
             specs.push(tank.spec(ratio, spacing, scheme)?);
         }
     }
-    for &ratio in &p.runup_ensemble_grid {
-        for (_, tag, set) in SOLVER_VARIANTS {
-            specs.push(ensemble_spec(ratio, p.runup_spacing, tag, set)?);
+    for (tank, grid, spacing, scheme) in ensembles(p) {
+        for &ratio in grid {
+            for (_, tag, set) in SOLVER_VARIANTS {
+                specs.push(ensemble_spec((tank, ratio, spacing, scheme), tag, set)?);
+            }
         }
     }
     Ok(specs)
+}
+
+/// The page's round-off ensembles: (tank, H/h grid, spacing, scheme) of
+/// the sweep each repeats with [`SOLVER_VARIANTS`]. The 3 m tank's is the
+/// paper's reproduction; the long tank's is the default scheme's, the
+/// error bar of the headline and of the convergence study's R/h.
+fn ensembles(p: &Profile) -> [(Tank, &[f64], f64, Scheme); 2] {
+    [
+        (
+            Tank::Paper,
+            &p.runup_ensemble_grid,
+            p.runup_spacing,
+            Scheme::Paper,
+        ),
+        (
+            Tank::Long,
+            &p.long_runup_ensemble_grid,
+            p.long_runup_spacing,
+            Scheme::Default,
+        ),
+    ]
 }
 
 /// The page's sweeps: (tank, H/h grid, spacing, scheme).
@@ -242,8 +270,10 @@ pub struct RunupResult {
     pub long: Sweep,
     /// The long tank's sweep with the paper's scheme and start.
     pub long_paper: Sweep,
-    /// The round-off ensemble (3 m tank).
+    /// The round-off ensemble of the 3 m tank (paper's scheme).
     pub ensemble: Ensemble,
+    /// The round-off ensemble of the long tank (default scheme).
+    pub long_ensemble: Ensemble,
 }
 
 /// One tank's sweep over H/h, read with both probes.
@@ -296,10 +326,16 @@ pub struct LabComparison {
     pub bias: f64,
 }
 
-/// The 3 m sweep repeated with [`SOLVER_VARIANTS`] at some H/h, read with
+/// A sweep repeated with [`SOLVER_VARIANTS`] at some H/h, read with
 /// both probes from the same runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ensemble {
+    /// The tank of the sweep it repeats.
+    pub tank: Tank,
+    /// Its scheme.
+    pub scheme: Scheme,
+    /// Its spacing, m.
+    pub spacing: f64,
     /// The H/h of the ensemble.
     pub ratios: Vec<f64>,
     /// `members[k][m]`: R/h ([`PROBE`]) at `ratios[k]` of member m (0: the
@@ -313,6 +349,15 @@ pub struct Ensemble {
 }
 
 impl Ensemble {
+    /// What the page calls it: the tank and the scheme.
+    pub fn title(&self) -> String {
+        let tank = match self.tank {
+            Tank::Paper => "3 m tank",
+            Tank::Long => "long tank",
+        };
+        format!("{tank}, {}", self.scheme.title())
+    }
+
     /// Spread (max − min) of each row whose members all completed.
     pub fn spreads(&self) -> Vec<Option<f64>> {
         self.members.iter().map(|row| spread(row)).collect()
@@ -329,15 +374,13 @@ impl Ensemble {
 
 impl RunupResult {
     /// Spread (max − min) of R/h ([`PROBE`]) at H/h = `ratio` over the
-    /// default run and the [`SOLVER_VARIANTS`], if the ensemble ran there
-    /// and all completed.
+    /// default run and the [`SOLVER_VARIANTS`] in the long tank with the
+    /// default scheme (the convergence study's runs), if that ensemble ran
+    /// there and all completed.
     pub fn round_off_spread(&self, ratio: f64) -> Option<f64> {
-        let k = self
-            .ensemble
-            .ratios
-            .iter()
-            .position(|r| (r - ratio).abs() < 1e-9)?;
-        spread(&self.ensemble.members[k])
+        let e = &self.long_ensemble;
+        let k = e.ratios.iter().position(|r| (r - ratio).abs() < 1e-9)?;
+        spread(&e.members[k])
     }
 }
 
@@ -502,28 +545,31 @@ fn sweep(
     })
 }
 
-/// Runs both sweeps and the ensemble.
+/// Runs the sweeps and the ensembles.
 pub fn compute(suite: &mut Suite) -> anyhow::Result<RunupResult> {
     let p = suite.profile.clone();
     let [paper, long, long_paper] = sweeps(&p);
     let paper = sweep(suite, paper)?;
     let long = sweep(suite, long)?;
     let long_paper = sweep(suite, long_paper)?;
-    let ensemble = ensemble(suite, &paper)?;
+    let [of_paper, of_long] = ensembles(&p);
+    let ensemble = repeated(suite, &paper, of_paper.1)?;
+    let long_ensemble = repeated(suite, &long, of_long.1)?;
     Ok(RunupResult {
         depth: depth()?,
         paper,
         long,
         long_paper,
         ensemble,
+        long_ensemble,
     })
 }
 
-/// Repeats the 3 m run-up at the profile's ensemble H/h with [`SOLVER_VARIANTS`].
-fn ensemble(suite: &mut Suite, paper: &Sweep) -> anyhow::Result<Ensemble> {
+/// Repeats `sweep` at H/h = `ratios` with [`SOLVER_VARIANTS`].
+fn repeated(suite: &mut Suite, sweep: &Sweep, ratios: &[f64]) -> anyhow::Result<Ensemble> {
     let data = RunupData::embedded();
-    let spacing = paper.spacing;
-    let ratios = suite.profile.runup_ensemble_grid.clone();
+    let (tank, scheme, spacing) = (sweep.tank, sweep.scheme, sweep.spacing);
+    let ratios = ratios.to_vec();
     let of = |grid: &[(f64, f64)], ratio: f64| {
         grid.iter()
             .find(|g| (g.0 - ratio).abs() < 1e-9)
@@ -531,19 +577,22 @@ fn ensemble(suite: &mut Suite, paper: &Sweep) -> anyhow::Result<Ensemble> {
     };
     let (mut members, mut members_particle) = (Vec::new(), Vec::new());
     for &ratio in &ratios {
-        let mut row = vec![of(&paper.grid, ratio)];
-        let mut row_particle = vec![of(&paper.grid_particle, ratio)];
+        let mut row = vec![of(&sweep.grid, ratio)];
+        let mut row_particle = vec![of(&sweep.grid_particle, ratio)];
         for (_, tag, set) in SOLVER_VARIANTS {
-            let o = suite.run_spec(&ensemble_spec(ratio, spacing, tag, set)?)?;
+            let o = suite.run_spec(&ensemble_spec((tank, ratio, spacing, scheme), tag, set)?)?;
             row.push(max_runup(&o).ok());
             row_particle.push(max_runup_of(&o, PROBE_PARTICLE).ok());
         }
         members.push(row);
         members_particle.push(row_particle);
     }
-    let sweep_len = paper.grid.len() + paper.failures.len();
+    let sweep_len = sweep.grid.len() + sweep.failures.len();
     let variant_rmse = variant_rmse(&ratios, &members, sweep_len, &data)?;
     Ok(Ensemble {
+        tank,
+        scheme,
+        spacing,
         ratios,
         members,
         members_particle,
@@ -637,9 +686,14 @@ pub fn render(r: &RunupResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
     let (section, probe_line) = probes_section(&r.paper, h);
     page.push_str(&section);
     lines.extend(probe_line);
-    let (section, ensemble_lines) = ensemble_section(&r.ensemble, h);
-    page.push_str(&section);
-    lines.extend(ensemble_lines);
+    for (e, key) in [
+        (&r.long_ensemble, "runup.long_ensemble"),
+        (&r.ensemble, "runup.ensemble"),
+    ] {
+        let (section, ensemble_lines) = ensemble_section(e, key, h);
+        page.push_str(&section);
+        lines.extend(ensemble_lines);
+    }
     let lab: Vec<(f64, f64)> = data
         .points
         .iter()
@@ -865,9 +919,12 @@ fn mean_max(spreads: &[Option<f64>]) -> Option<(f64, f64)> {
     })
 }
 
-/// The round-off section of the page and its summary lines; adds the
-/// ensemble headlines.
-fn ensemble_section(e: &Ensemble, h: &mut Headlines) -> (String, Vec<String>) {
+/// The round-off section of the page for ensemble `e` and its summary
+/// lines; adds its headlines under `key`.
+fn ensemble_section(e: &Ensemble, key: &str, h: &mut Headlines) -> (String, Vec<String>) {
+    if e.ratios.is_empty() {
+        return (String::new(), Vec::new());
+    }
     let mut head = vec!["H/h", "probe", "AMG-PCG, 1e-8 (default)"];
     head.extend(SOLVER_VARIANTS.iter().map(|v| v.0));
     head.push("spread (max − min)");
@@ -888,19 +945,21 @@ fn ensemble_section(e: &Ensemble, h: &mut Headlines) -> (String, Vec<String>) {
         }
     }
     let mut page = format!(
-        "## Round-off error bar (3 m tank)\n\nThe same runs with the PPE solved differently, each to a relative residual of 1e-8 or tighter, \
+        "## Round-off error bar ({}, l0 = {} m)\n\nThe same runs with the PPE solved differently, each to a relative residual of 1e-8 or tighter, \
          so that only round-off-level detail changes. Inviscid MPS particle motion amplifies such detail, so the spread is \
          the part of R/h that one run does not determine. Each run is read by both probes.\n\n{}\n",
+        e.title(),
+        sig(e.spacing, 3),
         t.render()
     );
     let mut lines = Vec::new();
     if let (Some((mean, max)), Some((mean_p, max_p))) =
         (mean_max(&spreads), mean_max(&spreads_particle))
     {
-        h.num("runup.ensemble.max_spread_h", max, 2);
-        h.num("runup.ensemble.mean_spread_h", mean, 2);
-        h.num("runup.ensemble.particle_top.max_spread_h", max_p, 2);
-        h.num("runup.ensemble.particle_top.mean_spread_h", mean_p, 2);
+        h.num(&format!("{key}.max_spread_h"), max, 2);
+        h.num(&format!("{key}.mean_spread_h"), mean, 2);
+        h.num(&format!("{key}.particle_top.max_spread_h"), max_p, 2);
+        h.num(&format!("{key}.particle_top.mean_spread_h"), mean_p, 2);
         let resolved = if max <= 0.01 {
             "at most 0.01 h everywhere: one run's R/h is determined to the digitisation uncertainty of the laboratory points, the measurement is no longer the noise"
         } else {
@@ -919,8 +978,10 @@ fn ensemble_section(e: &Ensemble, h: &mut Headlines) -> (String, Vec<String>) {
             sig(mean, 2),
         ));
         lines.push(format!(
-            "Round-off error bar of one run-up run ({} PPE solver variants, 3 m tank): mean spread {} h, largest {} h with the interpolated surface; {} h and {} h with the highest particle (the probe's share of the mean: {} h).",
+            "Round-off error bar of one run-up run ({} PPE solver variants, {}, {} H/h): mean spread {} h, largest {} h with the interpolated surface; {} h and {} h with the highest particle (the probe's share of the mean: {} h).",
             SOLVER_VARIANTS.len() + 1,
+            e.title(),
+            e.ratios.len(),
             sig(mean, 2),
             sig(max, 2),
             sig(mean_p, 2),
@@ -939,7 +1000,8 @@ fn ensemble_section(e: &Ensemble, h: &mut Headlines) -> (String, Vec<String>) {
             list.join(", ")
         ));
         lines.push(format!(
-            "Run-up RMSE with the other solvers: {}.",
+            "Run-up RMSE with the other solvers ({}): {}.",
+            e.title(),
             list.join(", ")
         ));
     }
@@ -981,12 +1043,25 @@ mod tests {
             long: sweep(Tank::Long),
             long_paper: sweep(Tank::Long),
             ensemble: Ensemble {
+                tank: Tank::Paper,
+                scheme: Scheme::Paper,
+                spacing: 0.05,
+                ratios: vec![0.41],
+                members: vec![vec![Some(0.5), Some(2.0), Some(0.5)]],
+                members_particle: vec![vec![Some(0.5), Some(2.0), Some(0.5)]],
+                variant_rmse: vec![],
+            },
+            long_ensemble: Ensemble {
+                tank: Tank::Long,
+                scheme: Scheme::Default,
+                spacing: 0.05,
                 ratios: vec![0.33, 0.41],
                 members: members.clone(),
                 members_particle: members,
                 variant_rmse: vec![],
             },
         };
+        // The long tank's ensemble (the default scheme's), not the 3 m tank's.
         assert_eq!(r.round_off_spread(0.41), Some(0.75));
         assert_eq!(r.round_off_spread(0.33), Some(0.0));
         assert_eq!(r.round_off_spread(0.45), None);
