@@ -29,6 +29,7 @@ fn the_shipped_scenes_are_there() {
         "solitary_channel",
         "solitary_long",
         "still_water",
+        "still_water_shallow",
     ] {
         assert!(names.iter().any(|n| n == want), "{names:?}");
     }

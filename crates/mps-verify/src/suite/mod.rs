@@ -36,6 +36,9 @@ pub mod scenes {
     pub const CHANNEL_LONG: &str = include_str!("../../../mps-cases/scenes/solitary_long.toml");
     /// `still_water.toml` (docs/method.md §7.1).
     pub const STILL: &str = include_str!("../../../mps-cases/scenes/still_water.toml");
+    /// `still_water_shallow.toml` (docs/method.md §7.1).
+    pub const STILL_SHALLOW: &str =
+        include_str!("../../../mps-cases/scenes/still_water_shallow.toml");
     /// `dam_break.toml` (docs/method.md §7.4).
     pub const DAM_BREAK: &str = include_str!("../../../mps-cases/scenes/dam_break.toml");
 }

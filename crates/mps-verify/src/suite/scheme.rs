@@ -8,7 +8,7 @@
 //! writes `scheme.md` from it.
 
 use super::convergence::{estimate, estimate_cells};
-use super::still::{still_water, StillFigures};
+use super::still::{shallow_spec, shallow_water, still_water, ShallowFigures, StillFigures};
 use super::{scenes, solitary, Headlines, Outcome, PageSummary, Profile, RunSpec, Suite};
 use crate::report::{pct, sig, Table};
 use mps_cases::Scene;
@@ -139,6 +139,9 @@ pub struct SchemeResult {
     pub schemes: Vec<SchemeRuns>,
     /// The ablation at the middle spacing: (row of [`ablation_rows`], figures).
     pub ablation: Vec<(&'static str, Option<ChannelFigures>)>,
+    /// The wide shallow still-water tank with the default scheme at the two
+    /// finer spacings, or why a run gave no figures.
+    pub shallow: Vec<Result<ShallowFigures, String>>,
 }
 
 /// Channel figures of a completed run.
@@ -223,6 +226,9 @@ pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
         }
     }
     specs.extend(ablation_specs(per_depth));
+    for &n in &per_depth[1..] {
+        specs.push(shallow_spec(n, p.scheme_still_end)?);
+    }
     Ok(specs)
 }
 
@@ -273,12 +279,66 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SchemeResult> {
     for ((name, _), spec) in ablation_rows().into_iter().zip(ablation_specs(&per_depth)) {
         ablation.push((name, channel_run(suite, &spec)?));
     }
+    let mut shallow = Vec::new();
+    for &n in &per_depth[1..] {
+        shallow.push(shallow_water(suite, n, still_end).map_err(|e| format!("h/l0 = {n:.0}: {e}")));
+    }
     Ok(SchemeResult {
         per_depth,
         still_end,
         schemes: out,
         ablation,
+        shallow,
     })
+}
+
+/// The wide shallow tank's table; adds its headlines.
+fn shallow_section(r: &SchemeResult, h: &mut Headlines) -> String {
+    let mut page = format!(
+        "\n### The wide shallow tank\n\n`still_water_shallow.toml`: 1.8 m long and 0.3 m deep (6 depths), the default scheme, \
+         {} s. Read from the probes: the kinetic energy of each quarter against 10⁻⁴ ρ g h² W / 2, the bed pressure at mid-tank \
+         (linear fit, second half), and the mean of the interpolated surface over the middle half at the end, from its level at rest.\n\n",
+        r.still_end
+    );
+    let mut t = Table::new(&[
+        "h/l0",
+        "kinetic energy, 2nd quarter (J/m)",
+        "3rd quarter",
+        "4th quarter",
+        "10⁻⁴ ρ g h² W / 2 (J/m)",
+        "bed pressure / ρ g h",
+        "mean surface elevation at the end (l0)",
+        "µs per particle-step",
+    ]);
+    let mut failures = Vec::new();
+    for f in &r.shallow {
+        match f {
+            Ok(f) => {
+                let q = f.kinetic_quarters;
+                t.row(&[
+                    sig(f.per_depth, 3),
+                    sig(q[1], 3),
+                    sig(q[2], 3),
+                    sig(q[3], 3),
+                    sig(f.kinetic_bound, 3),
+                    sig(f.bottom_ratio, 5),
+                    format!("{:+.3}", f.mean_surface),
+                    sig(f.cost_us, 3),
+                ]);
+                let key = format!("scheme.shallow_{:.0}", f.per_depth);
+                h.num(&format!("{key}.kinetic_q2"), q[1], 2);
+                h.num(&format!("{key}.kinetic_q4"), q[3], 2);
+                h.num(&format!("{key}.bottom_pressure"), f.bottom_ratio, 4);
+                h.num(&format!("{key}.mean_surface_l0"), f.mean_surface, 2);
+            }
+            Err(e) => failures.push(e.clone()),
+        }
+    }
+    page.push_str(&t.render());
+    if !failures.is_empty() {
+        page.push_str(&format!("\nNo figures: {}\n", failures.join("; ")));
+    }
+    page
 }
 
 fn cell(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
@@ -317,8 +377,9 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
     let mut t = Table::new(&[
         "scheme",
         "h/l0",
-        "kinetic energy, 3rd quarter (J/m)",
-        "kinetic energy, 4th quarter (J/m)",
+        "kinetic energy, 2nd quarter (J/m)",
+        "3rd quarter",
+        "4th quarter",
         "bottom pressure / ρ g h (2nd half)",
         "highest rise above h (l0)",
         "mean surface elevation at the end (l0)",
@@ -329,8 +390,9 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
             t.row(&[
                 s.tag.to_string(),
                 sig(n[k], 3),
-                sig(f.kinetic_quarters.0, 3),
-                sig(f.kinetic_quarters.1, 3),
+                sig(f.kinetic_quarters[1], 3),
+                sig(f.kinetic_quarters[2], 3),
+                sig(f.kinetic_quarters[3], 3),
                 sig(f.bottom_ratio, 5),
                 sig(f.surface_rise, 3),
                 format!("{:+.3}", f.mean_surface),
@@ -338,6 +400,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
         }
     }
     page.push_str(&t.render());
+    page.push_str(&shallow_section(r, h));
     page.push_str("\n## Channel\n\n");
     let mut t = Table::new(&[
         "scheme",

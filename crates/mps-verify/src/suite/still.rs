@@ -10,6 +10,7 @@ use super::{scenes, Headlines, PageSummary, Suite};
 use crate::plot::{self, Axes, LegendPosition, Series};
 use crate::report::{pct, sig, Table};
 use anyhow::Context as _;
+use mps_cases::run::{ProbeRecord, ProbeSummary};
 use mps_cases::Scene;
 use mps_core::{Kind, Simulation, StepRecord};
 
@@ -20,8 +21,8 @@ pub struct StillFigures {
     pub bottom_ratio: f64,
     /// Standard deviation of the bottom pressure over the second half / ρ g h.
     pub noise: f64,
-    /// Mean kinetic energy over the third and the fourth quarter, J/m.
-    pub kinetic_quarters: (f64, f64),
+    /// Mean kinetic energy over each quarter of the run, J/m.
+    pub kinetic_quarters: [f64; 4],
     /// Largest rise of any fluid particle above h over the second half, in l0.
     pub surface_rise: f64,
     /// Mean elevation of the interpolated surface at the end, over the
@@ -79,6 +80,121 @@ pub fn window_mean(series: &[(f64, f64)], from: f64, to: f64) -> f64 {
         .map(|x| x.1)
         .collect();
     v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Mean of `series` (t, value) over each quarter of a run that ends at
+/// `end` s (the last one includes t = `end`).
+pub fn quarters(series: &[(f64, f64)], end: f64) -> [f64; 4] {
+    std::array::from_fn(|k| {
+        let to = if k == 3 {
+            end * (1.0 + 1e-9)
+        } else {
+            (k + 1) as f64 * end / 4.0
+        };
+        window_mean(series, k as f64 * end / 4.0, to)
+    })
+}
+
+/// Figures of a run of the wide shallow tank (`still_water_shallow.toml`,
+/// docs/method.md §7.1), read from its probes and `global.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShallowFigures {
+    /// h / l0.
+    pub per_depth: f64,
+    /// Mean kinetic energy over each quarter of the run, J/m.
+    pub kinetic_quarters: [f64; 4],
+    /// 10⁻⁴ ρ g h² W / 2, J/m: the bound the still-water check holds the
+    /// kinetic energy to.
+    pub kinetic_bound: f64,
+    /// Bed pressure at mid-tank over the second half (the linear-fit
+    /// probe) / ρ g h.
+    pub bottom_ratio: f64,
+    /// Mean elevation of the interpolated surface at the end over the
+    /// lattice columns of the middle half, in l0, from the level at rest
+    /// (as [`StillFigures::mean_surface`]).
+    pub mean_surface: f64,
+    /// Wall time per particle-step, µs.
+    pub cost_us: f64,
+}
+
+/// The wide shallow tank's run at h / l0 = `per_depth` to `end` s: its
+/// probes' windows follow the end (the pressure over the second half, the
+/// profile at the end).
+pub fn shallow_spec(per_depth: f64, end: f64) -> anyhow::Result<super::RunSpec> {
+    let depth = Scene::from_toml_str_with(scenes::STILL_SHALLOW, &[], None)?
+        .fluid
+        .depth;
+    let window = format!("[{}, {end}]", 0.5 * end);
+    Ok(super::RunSpec::new(
+        format!("still_shallow_{per_depth:.0}"),
+        scenes::STILL_SHALLOW,
+        vec![
+            format!("numerics.particle_spacing={}", depth / per_depth),
+            format!("numerics.end_time={end}"),
+            format!("probes.0.average={window}"),
+            format!("probes.1.average={window}"),
+            format!("probes.2.times=[{end}]"),
+            "output.snapshot_interval=0".to_string(),
+        ],
+    ))
+}
+
+/// Runs the wide shallow tank at h / l0 = `per_depth` to `end` s.
+pub fn shallow_water(
+    suite: &mut Suite,
+    per_depth: f64,
+    end: f64,
+) -> anyhow::Result<ShallowFigures> {
+    let spec = shallow_spec(per_depth, end)?;
+    let scene = Scene::from_toml_str_with(spec.base, &spec.overrides, None)?;
+    let o = suite.run_spec(&spec)?;
+    let out = o.completed()?;
+    let (h, w, l0) = (
+        scene.fluid.depth,
+        scene.domain.width,
+        scene.numerics.particle_spacing,
+    );
+    let kinetic: Vec<(f64, f64)> = out
+        .global
+        .iter()
+        .map(|g| (g.time, g.kinetic_energy))
+        .collect();
+    let bottom_ratio = out
+        .summary
+        .probes
+        .iter()
+        .find_map(|p| match p {
+            ProbeSummary::Pressure {
+                name,
+                average: Some(a),
+                ..
+            } if name == "bottom_pressure_fit" => a.over_hydrostatic,
+            _ => None,
+        })
+        .context("no time-averaged bed pressure from probe `bottom_pressure_fit`")?;
+    let Some(ProbeRecord::Profile { profiles, .. }) = out.probe("profile") else {
+        anyhow::bail!("run `{}` has no profile probe `profile`", o.label);
+    };
+    let last = profiles
+        .iter()
+        .find(|p| (p.time - end).abs() < 1e-9)
+        .with_context(|| format!("run `{}` has no profile at t = {end} s", o.label))?;
+    let middle: Vec<f64> = last
+        .points
+        .iter()
+        .filter(|pt| (pt.x - 0.5 * w).abs() <= 0.25 * w)
+        .map(|pt| pt.eta)
+        .collect();
+    anyhow::ensure!(!middle.is_empty(), "no surface columns in the middle half");
+    let steps = o.particle_steps().context("no particle-steps")?;
+    Ok(ShallowFigures {
+        per_depth,
+        kinetic_quarters: quarters(&kinetic, end),
+        kinetic_bound: 1e-4 * scene.fluid.density * scene.fluid.gravity * h * h * w / 2.0,
+        bottom_ratio,
+        mean_surface: middle.iter().sum::<f64>() / middle.len() as f64 / l0,
+        cost_us: o.wall_s / steps * 1e6,
+    })
 }
 
 /// What [`still_water`] reads from the simulation after every step.
@@ -220,11 +336,10 @@ pub fn still_water(
         .map(|x| x.1)
         .collect();
     let (mean, std) = mean_and_std(&window);
-    let quarter = |a: f64, b: f64| window_mean(&kinetic, a * end, b * end);
     Ok(StillFigures {
         bottom_ratio: mean,
         noise: std,
-        kinetic_quarters: (quarter(0.5, 0.75), quarter(0.75, 1.0 + 1e-9)),
+        kinetic_quarters: quarters(&kinetic, end),
         surface_rise: rise / spacing,
         mean_surface: end_surface / spacing,
         fluid: (fluid0, fluid_end),
@@ -335,21 +450,21 @@ pub fn render(r: &StillResult, suite: &Suite, h: &mut Headlines) -> anyhow::Resu
             4,
         );
         h.num(&format!("still.{tag}.noise"), f.noise, 2);
-        h.num(&format!("still.{tag}.kinetic_q3"), f.kinetic_quarters.0, 2);
-        h.num(&format!("still.{tag}.kinetic_q4"), f.kinetic_quarters.1, 2);
+        h.num(&format!("still.{tag}.kinetic_q3"), f.kinetic_quarters[2], 2);
+        h.num(&format!("still.{tag}.kinetic_q4"), f.kinetic_quarters[3], 2);
         h.text(
             &format!("still.{tag}.fluid_kept"),
             format!("{}/{}", f.fluid.1, f.fluid.0),
         );
-        let decays = f.kinetic_quarters.1 < f.kinetic_quarters.0;
+        let decays = f.kinetic_quarters[3] < f.kinetic_quarters[2];
         lines.push(format!(
             "{name}: bottom pressure {} of ρ g h (error {}), noise {} of ρ g h; kinetic energy {} ({} → {} J/m); {} of {} particles kept.",
             sig(f.bottom_ratio, 4),
             pct(f.bottom_ratio - 1.0, 2),
             pct(f.noise, 1).trim_start_matches('+'),
             if decays { "decays" } else { "does not decay" },
-            sig(f.kinetic_quarters.0, 3),
-            sig(f.kinetic_quarters.1, 3),
+            sig(f.kinetic_quarters[2], 3),
+            sig(f.kinetic_quarters[3], 3),
             f.fluid.1,
             f.fluid.0
         ));
@@ -401,8 +516,8 @@ fn figures_table(figures: &[(&str, StillFigures)]) -> String {
         &|f| {
             format!(
                 "{} → {}",
-                sig(f.kinetic_quarters.0, 3),
-                sig(f.kinetic_quarters.1, 3)
+                sig(f.kinetic_quarters[2], 3),
+                sig(f.kinetic_quarters[3], 3)
             )
         },
     );
