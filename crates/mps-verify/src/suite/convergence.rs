@@ -1,12 +1,16 @@
 //! Convergence (`docs/method.md` §9): run-up at H/h = [`runup::STUDY_RATIO`]
 //! and the crest at t = 1 s at three spacings; observed order, Richardson
-//! estimate and GCI (Roache).
+//! estimate and GCI (Roache). The channel's middle spacing is repeated with
+//! the [`SOLVER_VARIANTS`]: its round-off spread is the channel quantities'
+//! noise, as the run-up page's is R/h's.
 //!
 //! [`compute`] runs the study and returns a [`ConvergenceResult`];
 //! [`render`] writes `convergence.md` and its plots from it.
 
 use super::runup::{self, RunupResult, STUDY_RATIO};
-use super::{scenes, solitary, Headlines, Outcome, PageSummary, Profile, RunSpec, Suite};
+use super::{
+    scenes, solitary, Headlines, Outcome, PageSummary, Profile, RunSpec, Suite, SOLVER_VARIANTS,
+};
 use crate::metrics::{grid_convergence, GridConvergence, MetricError};
 use crate::plot::{self, Axes, Series};
 use crate::reference::RunupData;
@@ -19,6 +23,8 @@ use mps_cases::Scene;
 pub struct Quantity {
     /// Name (also the headline key).
     pub name: String,
+    /// Unit of the values ("h", "m").
+    pub unit: &'static str,
     /// Value at each spacing, coarse to fine; `None` where the run stopped.
     pub values: Vec<Option<f64>>,
     /// The study of the three values.
@@ -77,6 +83,9 @@ pub struct ConvergenceResult {
     pub height: f64,
     /// Round-off spread of R/h at [`STUDY_RATIO`] from the run-up page, h.
     pub spread: Option<f64>,
+    /// Round-off spread of the fitted crest (x0, A) at t = 1 s at the
+    /// middle spacing, m.
+    pub channel_spread: Option<(f64, f64)>,
     /// Spacing of the run-up page's long-tank ensemble, m.
     pub runup_spacing: f64,
     /// The channel run at the finest spacing (the stability page reports it).
@@ -120,13 +129,40 @@ fn specs_at(s: f64) -> anyhow::Result<[RunSpec; 2]> {
     ])
 }
 
-/// The study's runs, coarse to fine.
+/// The channel run at spacing `s` with each of [`SOLVER_VARIANTS`].
+fn channel_variants_at(s: f64) -> anyhow::Result<Vec<RunSpec>> {
+    let [_, channel] = specs_at(s)?;
+    Ok(SOLVER_VARIANTS
+        .iter()
+        .map(|(_, tag, set)| {
+            let mut spec = channel.clone();
+            spec.label = format!("{}_{tag}", spec.label);
+            spec.overrides.push(set.to_string());
+            spec
+        })
+        .collect())
+}
+
+/// The study's runs, coarse to fine, then the middle channel's variants.
 pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
     let mut specs = Vec::new();
     for &s in &p.convergence_spacings {
         specs.extend(specs_at(s)?);
     }
+    if let Some(&s) = p.convergence_spacings.get(1) {
+        specs.extend(channel_variants_at(s)?);
+    }
     Ok(specs)
+}
+
+/// The fitted crest (x0, A) of a channel run at t = 1 s, m.
+fn crest_at_1s(c: &Outcome) -> Option<(f64, f64)> {
+    // The sech² fit of the whole wave (docs/method.md §8.5): the crest
+    // probe's top columns carry the surface's noise.
+    solitary::crest_track_of(c, solitary::FIT)
+        .ok()
+        .and_then(|t| t.into_iter().find(|(t, ..)| (*t - 1.0).abs() < 1e-9))
+        .map(|c| (c.1, c.2))
 }
 
 /// Runs the study; `runup` is the run-up page's result (its round-off spread).
@@ -143,13 +179,9 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         let o = suite.run_spec(&runup_spec)?;
         values[0].push(runup::max_runup(&o).ok());
         let c = suite.run_spec(&channel_spec)?;
-        // The sech² fit of the whole wave (docs/method.md §8.5): the crest
-        // probe's top columns carry the surface's noise.
-        let crest = solitary::crest_track_of(&c, solitary::FIT)
-            .ok()
-            .and_then(|t| t.into_iter().find(|(t, ..)| (*t - 1.0).abs() < 1e-9));
-        values[1].push(crest.map(|c| c.1));
-        values[2].push(crest.map(|c| c.2));
+        let crest = crest_at_1s(&c);
+        values[1].push(crest.map(|c| c.0));
+        values[2].push(crest.map(|c| c.1));
         costs.push(Cost {
             spacing: s,
             runup_wall_s: o.wall_s,
@@ -160,23 +192,41 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         finest_channel = Some(c);
     }
     let finest_channel = finest_channel.context("no convergence spacing")?;
+    // The middle channel repeated with the solver variants: its spread.
+    let mut members = vec![values[1][1].zip(values[2][1])];
+    for spec in channel_variants_at(sp[1])? {
+        members.push(crest_at_1s(&suite.run_spec(&spec)?));
+    }
+    let channel_spread = members
+        .iter()
+        .copied()
+        .collect::<Option<Vec<(f64, f64)>>>()
+        .map(|m| {
+            let of = |f: fn(&(f64, f64)) -> f64| {
+                runup::spread(&m.iter().map(|v| Some(f(v))).collect::<Vec<_>>()).unwrap_or(0.0)
+            };
+            (of(|v| v.0), of(|v| v.1))
+        });
     let names = [
-        format!("run-up R/h at H/h = {STUDY_RATIO}"),
-        "fitted crest x0 at t = 1 s (m)".to_string(),
-        "fitted height A at t = 1 s (m)".to_string(),
+        (format!("run-up R/h at H/h = {STUDY_RATIO}"), "h"),
+        ("fitted crest x0 at t = 1 s (m)".to_string(), "m"),
+        ("fitted height A at t = 1 s (m)".to_string(), "m"),
+    ];
+    // Grid differences below a run's round-off spread are noise.
+    let noises = [
+        spread,
+        channel_spread.map(|s| s.0),
+        channel_spread.map(|s| s.1),
     ];
     let quantities = names
         .into_iter()
         .zip(values)
-        .enumerate()
-        .map(|(k, (name, values))| {
-            // Grid differences below the run-up's round-off spread are noise.
-            let noise = if k == 0 { spread } else { None };
-            Quantity {
-                estimate: estimate(&values, ratio, noise),
-                name,
-                values,
-            }
+        .zip(noises)
+        .map(|(((name, unit), values), noise)| Quantity {
+            estimate: estimate(&values, ratio, noise),
+            name,
+            unit,
+            values,
         })
         .collect();
     let scene = Scene::from_toml_str_with(scenes::CHANNEL, &[], None)?;
@@ -190,18 +240,20 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         theory_x: x0 + crate::theory::celerity(g, depth, height),
         height,
         spread,
+        channel_spread,
         runup_spacing: suite.profile.long_runup_spacing,
         finest_channel,
     })
 }
 
-/// (observed order, Richardson estimate, GCI) cells of an estimate.
-pub(crate) fn estimate_cells(e: &Estimate) -> (String, String, String) {
+/// (observed order, Richardson estimate, GCI) cells of an estimate of a
+/// quantity in `unit`.
+pub(crate) fn estimate_cells(e: &Estimate, unit: &str) -> (String, String, String) {
     let dash = || ("—".to_string(), "—".to_string());
     let (p, (ex, gci)) = match e {
         Estimate::BelowRoundOff { difference, spread } => (
             format!(
-                "not resolved (a grid difference of {} h is below the round-off spread {} h)",
+                "not resolved (a grid difference of {} {unit} is below the round-off spread {} {unit})",
                 sig(*difference, 2),
                 sig(*spread, 2)
             ),
@@ -251,6 +303,22 @@ pub fn render(
             None => format!("this profile does not measure it at H/h = {STUDY_RATIO}."),
         }
     ));
+    match r.channel_spread {
+        Some((x0, a)) => {
+            h.num("convergence.channel_spread.x0_m", x0, 2);
+            h.num("convergence.channel_spread.height_m", a, 2);
+            page.push_str(&format!(
+                "The channel at l0 = {} m, repeated with the same solver variants, spreads the fitted x0 at t = 1 s by {} m and A by {} m: \
+                 grid differences of the channel below those are not resolved either.\n\n",
+                sig(sp[1], 3),
+                sig(x0, 2),
+                sig(a, 2)
+            ));
+        }
+        None => page.push_str(
+            "The channel's round-off spread is not measured: a run of its ensemble stopped.\n\n",
+        ),
+    }
     let mut t = Table::new(&[
         "quantity",
         "coarse",
@@ -267,7 +335,7 @@ pub fn render(
             .iter()
             .map(|v| v.map_or("stopped".into(), |v| sig(v, 4)))
             .collect();
-        let (p, ex, gci) = estimate_cells(&q.estimate);
+        let (p, ex, gci) = estimate_cells(&q.estimate, q.unit);
         let name = &q.name;
         lines.push(format!(
             "{name}: observed order {p}, Richardson estimate {ex}, GCI {gci}."
@@ -384,7 +452,7 @@ mod tests {
             matches!(e, Estimate::Failed(MetricError::Diverging { .. })),
             "{e:?}"
         );
-        assert!(estimate_cells(&e).0.starts_with("none (diverging"));
+        assert!(estimate_cells(&e, "h").0.starts_with("none (diverging"));
     }
 
     #[test]
@@ -396,6 +464,11 @@ mod tests {
                 difference: 0.125,
                 spread: 0.5
             }
+        );
+        let cell = estimate_cells(&e, "m").0;
+        assert!(
+            cell.starts_with("not resolved") && cell.ends_with("round-off spread 0.50 m)"),
+            "{cell}"
         );
         // With a smaller spread the same values converge at first order.
         let e = estimate(&[Some(1.0), Some(1.25), Some(1.375)], 2.0, Some(0.1));
@@ -409,6 +482,6 @@ mod tests {
             Estimate::Missing
         );
         let e = estimate(&[Some(1.0), Some(0.9), Some(0.95)], 2.0, None);
-        assert_eq!(estimate_cells(&e).0, "none (oscillatory)");
+        assert_eq!(estimate_cells(&e, "h").0, "none (oscillatory)");
     }
 }

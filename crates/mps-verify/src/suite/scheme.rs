@@ -464,7 +464,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
             .iter()
             .zip(quantities)
         {
-            let (p, ex, gci) = estimate_cells(&estimate(&values, ratio, None));
+            let (p, ex, gci) = estimate_cells(&estimate(&values, ratio, None), "");
             let cells: Vec<String> = values.iter().map(|v| cell(*v, |v| sig(v, 4))).collect();
             for (k, c) in cells.iter().enumerate() {
                 h.text(&format!("scheme.{}.{key}.value{k}", s.tag), c.clone());
