@@ -134,12 +134,7 @@ fn channel_variants_at(s: f64) -> anyhow::Result<Vec<RunSpec>> {
     let [_, channel] = specs_at(s)?;
     Ok(SOLVER_VARIANTS
         .iter()
-        .map(|(_, tag, set)| {
-            let mut spec = channel.clone();
-            spec.label = format!("{}_{tag}", spec.label);
-            spec.overrides.push(set.to_string());
-            spec
-        })
+        .map(|(_, tag, set)| channel.with_solver_variant(tag, set))
         .collect())
 }
 
@@ -193,20 +188,13 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
     }
     let finest_channel = finest_channel.context("no convergence spacing")?;
     // The middle channel repeated with the solver variants: its spread.
-    let mut members = vec![values[1][1].zip(values[2][1])];
+    let (mut x0s, mut heights) = (vec![values[1][1]], vec![values[2][1]]);
     for spec in channel_variants_at(sp[1])? {
-        members.push(crest_at_1s(&suite.run_spec(&spec)?));
+        let crest = crest_at_1s(&suite.run_spec(&spec)?);
+        x0s.push(crest.map(|c| c.0));
+        heights.push(crest.map(|c| c.1));
     }
-    let channel_spread = members
-        .iter()
-        .copied()
-        .collect::<Option<Vec<(f64, f64)>>>()
-        .map(|m| {
-            let of = |f: fn(&(f64, f64)) -> f64| {
-                runup::spread(&m.iter().map(|v| Some(f(v))).collect::<Vec<_>>()).unwrap_or(0.0)
-            };
-            (of(|v| v.0), of(|v| v.1))
-        });
+    let channel_spread = runup::spread(&x0s).zip(runup::spread(&heights));
     let names = [
         (format!("run-up R/h at H/h = {STUDY_RATIO}"), "h"),
         ("fitted crest x0 at t = 1 s (m)".to_string(), "m"),

@@ -214,6 +214,15 @@ impl RunSpec {
             overrides,
         }
     }
+
+    /// The same run with the solver variant (`tag`, `set`) of
+    /// [`SOLVER_VARIANTS`]: labelled `<label>_<tag>`, `set` added last.
+    pub fn with_solver_variant(&self, tag: &str, set: &str) -> Self {
+        let mut spec = self.clone();
+        spec.label = format!("{}_{tag}", self.label);
+        spec.overrides.push(set.to_string());
+        spec
+    }
 }
 
 /// One scene run: what it recorded, and how it stopped if it did.

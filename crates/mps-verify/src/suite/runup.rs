@@ -164,10 +164,9 @@ fn ensemble_spec(
     tag: &str,
     set: &str,
 ) -> anyhow::Result<RunSpec> {
-    let mut spec = tank.spec(ratio, spacing, scheme)?;
-    spec.label = format!("{}_{tag}", spec.label);
-    spec.overrides.push(set.to_string());
-    Ok(spec)
+    Ok(tank
+        .spec(ratio, spacing, scheme)?
+        .with_solver_variant(tag, set))
 }
 
 /// The page's runs: the sweeps, then the ensembles.

@@ -12,6 +12,7 @@ use crate::plot::{self, Axes, Series};
 use crate::report::{pct, sig, Table};
 use crate::theory;
 use anyhow::Context as _;
+use mps_cases::probe::ProfileSample;
 use mps_cases::run::{ProbeRecord, ProbeSummary};
 use mps_cases::scene::{InitialCondition, SolitaryProfile};
 use mps_cases::solitary::SolitaryWave;
@@ -384,18 +385,24 @@ pub fn compute(suite: &mut Suite) -> anyhow::Result<SolitaryResult> {
     })
 }
 
-/// The run's free-surface profiles at [`TIMES`]: (t, (x, η) points).
-fn profiles(o: &Outcome) -> anyhow::Result<Vec<Profile>> {
+/// The free surface that the probe `profile` of a completed run wrote at
+/// t = `t` s.
+pub(super) fn profile_at(o: &Outcome, t: f64) -> anyhow::Result<&ProfileSample> {
     let Some(ProbeRecord::Profile { profiles, .. }) = o.completed()?.probe("profile") else {
         anyhow::bail!("run `{}` has no profile probe `profile`", o.label);
     };
+    profiles
+        .iter()
+        .find(|p| (p.time - t).abs() < 1e-9)
+        .with_context(|| format!("run `{}` has no profile at t = {t} s", o.label))
+}
+
+/// The run's free-surface profiles at [`TIMES`]: (t, (x, η) points).
+fn profiles(o: &Outcome) -> anyhow::Result<Vec<Profile>> {
     TIMES
         .iter()
         .map(|&t| {
-            let at = profiles
-                .iter()
-                .find(|p| (p.time - t).abs() < 1e-9)
-                .with_context(|| format!("run `{}` has no profile at t = {t} s", o.label))?;
+            let at = profile_at(o, t)?;
             Ok((t, at.points.iter().map(|pt| (pt.x, pt.eta)).collect()))
         })
         .collect()

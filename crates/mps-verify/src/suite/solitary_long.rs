@@ -145,21 +145,12 @@ pub fn plan(profile: &Profile) -> Vec<RunSpec> {
         "numerics.particle_spacing={}",
         profile.long_channel_spacing
     )];
+    let run = RunSpec::new("channel_long", scenes::CHANNEL_LONG, ov);
     let variants = SOLVER_VARIANTS
         .iter()
         .take(profile.long_channel_variants)
-        .map(|(_, tag, set)| {
-            let mut ov = ov.clone();
-            ov.push(set.to_string());
-            RunSpec::new(format!("channel_long_{tag}"), scenes::CHANNEL_LONG, ov)
-        });
-    std::iter::once(RunSpec::new(
-        "channel_long",
-        scenes::CHANNEL_LONG,
-        ov.clone(),
-    ))
-    .chain(variants)
-    .collect()
+        .map(|(_, tag, set)| run.with_solver_variant(tag, set));
+    std::iter::once(run.clone()).chain(variants).collect()
 }
 
 /// Runs the long channel and its solver variants.

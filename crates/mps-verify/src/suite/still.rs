@@ -10,7 +10,7 @@ use super::{scenes, Headlines, PageSummary, Suite};
 use crate::plot::{self, Axes, LegendPosition, Series};
 use crate::report::{pct, sig, Table};
 use anyhow::Context as _;
-use mps_cases::run::{ProbeRecord, ProbeSummary};
+use mps_cases::run::ProbeSummary;
 use mps_cases::Scene;
 use mps_core::{Kind, Simulation, StepRecord};
 
@@ -172,14 +172,7 @@ pub fn shallow_water(
             _ => None,
         })
         .context("no time-averaged bed pressure from probe `bottom_pressure_fit`")?;
-    let Some(ProbeRecord::Profile { profiles, .. }) = out.probe("profile") else {
-        anyhow::bail!("run `{}` has no profile probe `profile`", o.label);
-    };
-    let last = profiles
-        .iter()
-        .find(|p| (p.time - end).abs() < 1e-9)
-        .with_context(|| format!("run `{}` has no profile at t = {end} s", o.label))?;
-    let middle: Vec<f64> = last
+    let middle: Vec<f64> = super::solitary::profile_at(&o, end)?
         .points
         .iter()
         .filter(|pt| (pt.x - 0.5 * w).abs() <= 0.25 * w)
