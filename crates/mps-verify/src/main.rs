@@ -9,7 +9,7 @@ use std::path::PathBuf;
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
-    /// Coarse spacings and fewer cases (about 21 minutes with `--jobs 2` on 2 cores): the profile of the tests.
+    /// Coarse spacings and fewer cases (about 26 minutes with `--jobs 2` on 2 cores): the profile of the tests.
     #[arg(long)]
     quick: bool,
     /// Where the pages and plots go. Default `reports/` (full) or `target/reports-quick/` (quick).
