@@ -529,6 +529,16 @@ pub fn power_law_exponent(points: &[(f64, f64)]) -> Result<f64, MetricError> {
     Ok(num / den)
 }
 
+/// Round-off spread (docs/method.md §9): max − min of an ensemble's values,
+/// if none is missing.
+pub fn spread(row: &[Option<f64>]) -> Option<f64> {
+    let vals: Vec<f64> = row.iter().flatten().copied().collect();
+    (vals.len() == row.len()).then(|| {
+        vals.iter().copied().fold(f64::MIN, f64::max)
+            - vals.iter().copied().fold(f64::MAX, f64::min)
+    })
+}
+
 /// Indices of the non-dominated points of (cost, error) pairs, sorted by
 /// increasing cost (ties by error, then index). Lower is better in both: a
 /// point is dominated when another is no worse in both and better in one.
@@ -565,6 +575,12 @@ mod tests {
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
         (a - b).abs() <= tol
+    }
+
+    #[test]
+    fn spread_is_max_minus_min_and_needs_every_member() {
+        assert_eq!(spread(&[Some(1.0), Some(0.75), Some(1.25)]), Some(0.5));
+        assert_eq!(spread(&[Some(1.0), None, Some(1.25)]), None);
     }
 
     #[test]

@@ -11,7 +11,7 @@ use super::runup::{self, RunupResult, STUDY_RATIO};
 use super::{
     scenes, solitary, Headlines, Outcome, PageSummary, Profile, RunSpec, Suite, SOLVER_VARIANTS,
 };
-use crate::metrics::{grid_convergence, GridConvergence, MetricError};
+use crate::metrics::{self, grid_convergence, GridConvergence, MetricError};
 use crate::plot::{self, Axes, Series};
 use crate::reference::RunupData;
 use crate::report::{pct, sig, Table};
@@ -194,7 +194,7 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         x0s.push(crest.map(|c| c.0));
         heights.push(crest.map(|c| c.1));
     }
-    let channel_spread = runup::spread(&x0s).zip(runup::spread(&heights));
+    let channel_spread = metrics::spread(&x0s).zip(metrics::spread(&heights));
     let names = [
         (format!("run-up R/h at H/h = {STUDY_RATIO}"), "h"),
         ("fitted crest x0 at t = 1 s (m)".to_string(), "m"),

@@ -11,7 +11,7 @@
 //! from it.
 
 use super::{scenes, Headlines, Outcome, PageSummary, Profile, RunSpec, Suite, SOLVER_VARIANTS};
-use crate::metrics::{interpolate_linear, relative_rmse, rmse};
+use crate::metrics::{interpolate_linear, relative_rmse, rmse, spread};
 use crate::plot::{self, Axes, LegendPosition, Series};
 use crate::reference::RunupData;
 use crate::report::{pct, sig, Table};
@@ -381,15 +381,6 @@ impl RunupResult {
         let k = e.ratios.iter().position(|r| (r - ratio).abs() < 1e-9)?;
         spread(&e.members[k])
     }
-}
-
-/// max − min of the values, if none is missing.
-pub fn spread(row: &[Option<f64>]) -> Option<f64> {
-    let vals: Vec<f64> = row.iter().flatten().copied().collect();
-    (vals.len() == row.len()).then(|| {
-        vals.iter().copied().fold(f64::MIN, f64::max)
-            - vals.iter().copied().fold(f64::MAX, f64::min)
-    })
 }
 
 /// Maximum run-up R/h of the probe `probe` of a completed run.
@@ -1011,12 +1002,6 @@ fn ensemble_section(e: &Ensemble, key: &str, h: &mut Headlines) -> (String, Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn spread_is_max_minus_min_and_needs_every_member() {
-        assert_eq!(spread(&[Some(1.0), Some(0.75), Some(1.25)]), Some(0.5));
-        assert_eq!(spread(&[Some(1.0), None, Some(1.25)]), None);
-    }
 
     #[test]
     fn round_off_spread_is_found_by_ratio() {

@@ -69,7 +69,7 @@ pub struct LongChannelResult {
 fn spread_of(r: &LongChannelResult, figure: impl Fn(&LongRun) -> f64) -> Option<f64> {
     let runs = std::iter::once(&r.run).chain(r.variants.iter().map(|v| &v.1));
     let row: Vec<Option<f64>> = runs.map(|x| x.as_ref().ok().map(&figure)).collect();
-    super::runup::spread(&row)
+    crate::metrics::spread(&row)
 }
 
 impl LongChannelResult {
