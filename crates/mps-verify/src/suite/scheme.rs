@@ -113,6 +113,10 @@ pub struct ChannelFigures {
     pub height_error: f64,
     /// Wall time per particle-step, µs.
     pub cost_us: f64,
+    /// The change of the fluid's area above the still level from the
+    /// first profile to the last ([`solitary::TIMES`]), over the area of
+    /// the wave the scene starts (2 H L of its sech², docs/method.md §6).
+    pub area_change: Option<f64>,
 }
 
 /// One scheme at every spacing.
@@ -149,10 +153,22 @@ fn channel_figures(o: &Outcome, scene: &Scene) -> Option<ChannelFigures> {
     let fit = solitary::FitFigures::of(o, scene).ok()?;
     let c = solitary::Wave::of(scene).ok()?.celerity;
     let steps = o.particle_steps()?;
+    let (first, last) = (
+        solitary::TIMES[0],
+        solitary::TIMES[solitary::TIMES.len() - 1],
+    );
+    let area = |t| solitary::area_above_still(o, scene, t).ok();
+    let wave = scene
+        .solitary()
+        .map(|(w, _)| 2.0 * w.height * w.length_scale());
     Some(ChannelFigures {
         celerity_error: fit.celerity / c - 1.0,
         height_error: fit.height_error,
         cost_us: o.wall_s / steps * 1e6,
+        area_change: area(last)
+            .zip(area(first))
+            .zip(wave)
+            .map(|((a1, a0), w)| (a1 - a0) / w),
     })
 }
 
@@ -364,7 +380,10 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
          wave is \
          read by the least-squares sech² fit of the whole surface (docs/method.md §8.5), not by \
          the crest probe, which carries the surface's column noise: its x0's celerity over {:?} s \
-         against sqrt(g (h + H)), and its height A at t = 1 s against H.\n\n",
+         against sqrt(g (h + H)), and its height A at t = 1 s against H. The area change is \
+         ∫η dx of the interpolated surface at 1 s minus that at 0.24 s, after the start's \
+         adjustment, over the area 2 H L of the wave the scene starts: the water the scheme \
+         gained (+) or lost (−) in the closed channel (docs/method.md §7.7).\n\n",
         suite.profile.name,
         sig(n[0], 3),
         sig(n[1], 3),
@@ -407,6 +426,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
         "h/l0",
         "celerity error",
         "height error A / H − 1, t = 1 s",
+        "area change 0.24 → 1 s / wave's area",
         "µs per particle-step",
     ]);
     for s in &r.schemes {
@@ -416,6 +436,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
                 sig(n[k], 3),
                 cell(f.map(|f| f.celerity_error), |v| pct(v, 2)),
                 cell(f.map(|f| f.height_error), |v| pct(v, 2)),
+                cell(f.and_then(|f| f.area_change), |v| pct(v, 2)),
                 cell(f.map(|f| f.cost_us), |v| sig(v, 3)),
             ]);
         }
@@ -500,6 +521,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
         "taken out or changed",
         "celerity error",
         "height error A / H − 1, t = 1 s",
+        "area change 0.24 → 1 s / wave's area",
         "µs per particle-step",
     ]);
     let all = r.schemes[2].channel[1];
@@ -510,6 +532,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
             name.to_string(),
             cell(f.map(|f| f.celerity_error), |v| pct(v, 2)),
             cell(f.map(|f| f.height_error), |v| pct(v, 2)),
+            cell(f.and_then(|f| f.area_change), |v| pct(v, 2)),
             cell(f.map(|f| f.cost_us), |v| sig(v, 3)),
         ]);
     }

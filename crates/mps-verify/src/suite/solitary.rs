@@ -12,7 +12,7 @@ use crate::plot::{self, Axes, Series};
 use crate::report::{pct, sig, Table};
 use crate::theory;
 use anyhow::Context as _;
-use mps_cases::probe::ProfileSample;
+use mps_cases::probe::{ProfileSample, SurfacePoint};
 use mps_cases::run::{ProbeRecord, ProbeSummary};
 use mps_cases::scene::{InitialCondition, SolitaryProfile};
 use mps_cases::solitary::SolitaryWave;
@@ -397,6 +397,21 @@ pub(super) fn profile_at(o: &Outcome, t: f64) -> anyhow::Result<&ProfileSample> 
         .with_context(|| format!("run `{}` has no profile at t = {t} s", o.label))
 }
 
+/// The fluid's area above the still level, ∫η dx over the columns of the
+/// profile at `t` (one column per l0, docs/method.md §8.1), m² per metre:
+/// in a closed tank its change is the water the scheme gained or lost.
+pub(super) fn area_above_still(o: &Outcome, scene: &Scene, t: f64) -> anyhow::Result<f64> {
+    Ok(column_area(
+        &profile_at(o, t)?.points,
+        scene.numerics.particle_spacing,
+    ))
+}
+
+/// ∫η dx of columns `l0` apart: each column's η times its width.
+fn column_area(points: &[SurfacePoint], l0: f64) -> f64 {
+    points.iter().map(|pt| pt.eta).sum::<f64>() * l0
+}
+
 /// The run's free-surface profiles at [`TIMES`]: (t, (x, η) points).
 fn profiles(o: &Outcome) -> anyhow::Result<Vec<Profile>> {
     TIMES
@@ -737,6 +752,38 @@ pub fn pressure_snapshot(sim: &Simulation) -> PressureSnapshot {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The column sum of a sampled sech² is its integral 2 H L (Serre's
+    /// width; the tails beyond ±10 L hold 4e-9 of it), and a column
+    /// shifted down by δ over the width W takes δ W off.
+    #[test]
+    fn the_column_area_of_a_sampled_wave_is_its_integral() {
+        let wave = SolitaryWave {
+            profile: SolitaryProfile::Serre,
+            ..SolitaryWave::first_order(0.5, 0.2, 0.0)
+        };
+        let l = wave.length_scale();
+        let l0 = 0.025;
+        let n = (10.0 * l / l0).ceil() as i64;
+        let mut points: Vec<SurfacePoint> = (-n..=n)
+            .map(|i| {
+                let x = i as f64 * l0;
+                SurfacePoint {
+                    x,
+                    eta: wave.eta(x),
+                }
+            })
+            .collect();
+        let exact = 2.0 * wave.height * l;
+        let area = column_area(&points, l0);
+        assert!((area / exact - 1.0).abs() < 1e-6, "{area} vs {exact}");
+        for p in &mut points {
+            p.eta -= 0.001;
+        }
+        let width = points.len() as f64 * l0;
+        let lowered = column_area(&points, l0);
+        assert!((area - lowered - 0.001 * width).abs() < 1e-12, "{lowered}");
+    }
 
     #[test]
     fn the_theoretical_profile_peaks_at_the_moved_crest() {
