@@ -151,24 +151,18 @@ pub struct SchemeResult {
 /// Channel figures of a completed run.
 fn channel_figures(o: &Outcome, scene: &Scene) -> Option<ChannelFigures> {
     let fit = solitary::FitFigures::of(o, scene).ok()?;
-    let c = solitary::Wave::of(scene).ok()?.celerity;
+    let wave = solitary::Wave::of(scene).ok()?;
     let steps = o.particle_steps()?;
-    let (first, last) = (
-        solitary::TIMES[0],
-        solitary::TIMES[solitary::TIMES.len() - 1],
-    );
+    let [first, .., last] = solitary::TIMES;
     let area = |t| solitary::area_above_still(o, scene, t).ok();
-    let wave = scene
-        .solitary()
-        .map(|(w, _)| 2.0 * w.height * w.length_scale());
+    let wave_area = 2.0 * wave.height * wave.at(0.0).length_scale();
     Some(ChannelFigures {
-        celerity_error: fit.celerity / c - 1.0,
+        celerity_error: fit.celerity / wave.celerity - 1.0,
         height_error: fit.height_error,
         cost_us: o.wall_s / steps * 1e6,
         area_change: area(last)
             .zip(area(first))
-            .zip(wave)
-            .map(|((a1, a0), w)| (a1 - a0) / w),
+            .map(|(a1, a0)| (a1 - a0) / wave_area),
     })
 }
 
