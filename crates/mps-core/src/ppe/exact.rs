@@ -148,20 +148,55 @@ fn merge_sorted<T: Copy>(row: &mut Vec<(u32, T)>, add: impl Fn(&mut T, T)) {
     row.truncate(w);
 }
 
+/// Row ranges of [`mirror_upper`], filled in parallel. Each range scans the
+/// ends of the upper rows before it, about eight passes over n row ends in
+/// all, next to nothing beside the copy of the entries.
+const MIRROR_RANGES: usize = 16;
+
+/// `f(u, l, v)` for every entry (u, l) of `upper` with u < l and l in
+/// `lo..hi`, in ascending u (and ascending l within a row).
+fn for_each_mirrored(
+    upper: &BlockRows<(u32, f64)>,
+    lo: usize,
+    hi: usize,
+    mut f: impl FnMut(usize, usize, f64),
+) {
+    for u in 0..hi.min(upper.len()) {
+        let row = upper.row(u);
+        if row.last().is_none_or(|e| (e.0 as usize) < lo) {
+            continue;
+        }
+        let from = lo.max(u + 1);
+        let s = row.partition_point(|e| (e.0 as usize) < from);
+        for &(l, v) in &row[s..] {
+            let l = l as usize;
+            if l >= hi {
+                break;
+            }
+            f(u, l, v);
+        }
+    }
+}
+
 /// The symmetric matrix whose rows from the diagonal on are `upper`
 /// (columns ascending), written to `a`; `lower` is scratch. Row u is the
 /// mirrored entries (l, u) of the rows l < u in ascending l, then `upper[u]`.
+/// Rows are written by [`MIRROR_RANGES`] ranges in parallel; where an entry
+/// goes depends on the pattern alone, so the bits do not depend on the
+/// thread count.
 fn mirror_upper(upper: &BlockRows<(u32, f64)>, lower: &mut Vec<usize>, a: &mut CsrMatrix) {
     let m = upper.len();
+    let len = m.div_ceil(MIRROR_RANGES).max(1);
+    // Entries of each row's lower triangle.
     lower.clear();
     lower.resize(m, 0);
-    for (u, row) in upper.iter().enumerate() {
-        for &(l, _) in row {
-            if l as usize > u {
-                lower[l as usize] += 1;
-            }
-        }
-    }
+    lower
+        .par_chunks_mut(len)
+        .enumerate()
+        .for_each(|(k, count)| {
+            let lo = k * len;
+            for_each_mirrored(upper, lo, lo + count.len(), |_, l, _| count[l - lo] += 1);
+        });
     a.row_ptr.clear();
     a.row_ptr.push(0);
     let mut nnz = 0;
@@ -169,30 +204,63 @@ fn mirror_upper(upper: &BlockRows<(u32, f64)>, lower: &mut Vec<usize>, a: &mut C
         nnz += lower[u] + row.len();
         a.row_ptr.push(nnz);
     }
-    room(&mut a.cols, nnz);
-    room(&mut a.vals, nnz);
-    a.cols.resize(nnz, 0);
-    a.vals.resize(nnz, 0.0);
-    a.cols.truncate(nnz);
-    a.vals.truncate(nnz);
-    for (u, row) in upper.iter().enumerate() {
-        let at = a.row_ptr[u] + lower[u];
-        for (k, &(l, v)) in row.iter().enumerate() {
-            a.cols[at + k] = l;
-            a.vals[at + k] = v;
-        }
-        lower[u] = a.row_ptr[u];
+    set_len_for_overwrite(&mut a.cols, nnz, 0);
+    set_len_for_overwrite(&mut a.vals, nnz, 0.0);
+    let ranges = m.div_ceil(len);
+    mirror_ranges(
+        upper,
+        &a.row_ptr,
+        len,
+        0..ranges,
+        (&mut a.cols[..], &mut a.vals[..]),
+        &mut lower[..],
+    );
+}
+
+/// Writes the rows of the ranges `ks` (ranges of `len` rows; `out` and
+/// `count` start at the first of them), splitting the ranges in halves
+/// with `rayon::join`, which needs no heap allocation.
+fn mirror_ranges(
+    upper: &BlockRows<(u32, f64)>,
+    row_ptr: &[usize],
+    len: usize,
+    ks: std::ops::Range<usize>,
+    out: (&mut [u32], &mut [f64]),
+    count: &mut [usize],
+) {
+    let m = upper.len();
+    let first = |k: usize| (k * len).min(m);
+    if ks.len() > 1 {
+        let mid = ks.start + ks.len() / 2;
+        let at = row_ptr[first(mid)] - row_ptr[first(ks.start)];
+        let (c0, c1) = out.0.split_at_mut(at);
+        let (v0, v1) = out.1.split_at_mut(at);
+        let (n0, n1) = count.split_at_mut(first(mid) - first(ks.start));
+        rayon::join(
+            || mirror_ranges(upper, row_ptr, len, ks.start..mid, (c0, v0), n0),
+            || mirror_ranges(upper, row_ptr, len, mid..ks.end, (c1, v1), n1),
+        );
+        return;
     }
-    for (u, row) in upper.iter().enumerate() {
-        for &(l, v) in row {
-            let l = l as usize;
-            if l > u {
-                a.cols[lower[l]] = u as u32;
-                a.vals[lower[l]] = v;
-                lower[l] += 1;
-            }
+    let (lo, hi) = (first(ks.start), first(ks.end));
+    let base = row_ptr[lo];
+    let (cols, vals) = out;
+    // Each row's upper triangle after its lower one; `count` becomes the
+    // fill cursor of the lower one.
+    for l in lo..hi {
+        let at = row_ptr[l] - base + count[l - lo];
+        for (k, &(c, v)) in upper.row(l).iter().enumerate() {
+            cols[at + k] = c;
+            vals[at + k] = v;
         }
+        count[l - lo] = row_ptr[l] - base;
     }
+    for_each_mirrored(upper, lo, hi, |u, l, v| {
+        let at = &mut count[l - lo];
+        cols[*at] = u as u32;
+        vals[*at] = v;
+        *at += 1;
+    });
 }
 
 /// Method §4.4: a fluid particle whose number density is more than this
@@ -609,5 +677,40 @@ impl PressureProjection for ExactProjection {
     ) {
         self.gradient(out);
         out.par_iter_mut().for_each(|g| *g *= scale);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{mirror_upper, BlockRows, MIRROR_RANGES};
+    use crate::linsolve::CsrMatrix;
+
+    /// A symmetric pattern with couplings near the diagonal and some far
+    /// off it, over more rows than there are ranges: the mirror gives each
+    /// row all its entries in ascending columns, as the dense matrix has them.
+    #[test]
+    fn the_mirror_of_an_upper_triangle_is_the_whole_symmetric_matrix() {
+        let m = 7 * MIRROR_RANGES + 5;
+        let value = |u: usize, l: usize| {
+            let (a, b) = (u.min(l), u.max(l));
+            let near = b - a <= 3 && (a + 2 * b) % 4 != 1;
+            let far = (a * 7 + b * 3) % 29 == 0;
+            (a == b || near || far).then_some(1.0 + a as f64 + 0.001 * b as f64)
+        };
+        let mut upper = BlockRows::<(u32, f64)>::default();
+        upper.fill(m, |u, row| {
+            row.extend((u..m).filter_map(|l| value(u, l).map(|v| (l as u32, v))));
+        });
+        let (mut lower, mut a) = (Vec::new(), CsrMatrix::default());
+        for _ in 0..2 {
+            mirror_upper(&upper, &mut lower, &mut a);
+            assert_eq!(a.n(), m);
+            for u in 0..m {
+                let want: Vec<(usize, f64)> =
+                    (0..m).filter_map(|l| value(u, l).map(|v| (l, v))).collect();
+                let got: Vec<(usize, f64)> = a.entries(u).collect();
+                assert_eq!(got, want, "row {u}");
+            }
+        }
     }
 }
