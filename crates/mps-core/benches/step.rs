@@ -158,6 +158,7 @@ const JACOBI: LinearSolver = LinearSolver::ConjugateGradient {
     tolerance: 1e-8,
     max_iterations: 10_000,
     preconditioner: Preconditioner::Jacobi,
+    multigrid_reuse: 1,
 };
 
 /// AMG-PCG at 1e-8.
@@ -165,6 +166,7 @@ const AMG: LinearSolver = LinearSolver::ConjugateGradient {
     tolerance: 1e-8,
     max_iterations: 10_000,
     preconditioner: Preconditioner::SmoothedAggregation,
+    multigrid_reuse: 1,
 };
 
 static FIXTURES: [OnceLock<Fixture>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];

@@ -9,14 +9,15 @@
 //! ```text
 //! cargo run --release -p mps-core --example dam_break -- \
 //!     [--spacings 0.025,0.0125,0.005] [--preconditioner jacobi|amg|both] \
-//!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both]
+//!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both] [--multigrid-reuse 1]
 //! ```
 //!
 //! `--scheme consistent` (the default) is `Method::with_consistent_scheme`,
 //! the solver's default (the exact projection with advective shifting,
 //! `docs/method.md` §7.7); `paper` is `Method::with_paper_scheme` (the
 //! approximate projection, number-density source, negative pressures
-//! clamped, `docs/method.md` §3.3).
+//! clamped, `docs/method.md` §3.3). `--multigrid-reuse N` builds the AMG
+//! hierarchy once every N solves (`multigrid_reuse`, `docs/method.md` §5).
 //!
 //! Prints one table row per run: particles (walls and dummies included),
 //! steps done, µs per particle-step (wall time of `Simulation::step` ÷
@@ -35,7 +36,7 @@ use std::time::{Duration, Instant};
 use support::{machine_busy_time, process_cpu_time};
 
 /// The dam-break particles and solver options at spacing `l0` with Δt `dt`.
-fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme) -> Simulation {
+fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme, reuse: usize) -> Simulation {
     let radii = Radii {
         number_density: 2.1,
         laplacian: 3.1,
@@ -51,6 +52,7 @@ fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme) -> Simulatio
         tolerance: 1e-8,
         max_iterations: 10_000,
         preconditioner: pre,
+        multigrid_reuse: reuse,
     };
     // The water starts at rest: the initial projection has nothing to do.
     cfg.method = match scheme {
@@ -88,13 +90,22 @@ struct Row {
     outcome: String,
 }
 
-fn run(l0: f64, dt: f64, end: f64, pre: Preconditioner, scheme: Scheme, threads: usize) -> Row {
+/// The run's solver choices.
+#[derive(Clone, Copy)]
+struct Choice {
+    pre: Preconditioner,
+    scheme: Scheme,
+    reuse: usize,
+}
+
+fn run(l0: f64, dt: f64, end: f64, choice: Choice, threads: usize) -> Row {
+    let Choice { pre, scheme, reuse } = choice;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut sim = dam_break(l0, dt, pre, scheme);
+        let mut sim = dam_break(l0, dt, pre, scheme, reuse);
         let mut row = Row {
             l0,
             pre,
@@ -175,6 +186,9 @@ struct Args {
     /// Scheme.
     #[arg(long, value_enum, default_value = "consistent")]
     scheme: Scheme,
+    /// Solves per build of the AMG hierarchy (1: rebuilt every solve).
+    #[arg(long, default_value_t = 1)]
+    multigrid_reuse: usize,
 }
 
 fn main() {
@@ -191,7 +205,10 @@ fn main() {
         Scheme::Both => vec![Scheme::Paper, Scheme::Consistent],
         s => vec![s],
     };
-    println!("dam break, {threads} thread(s), end time {end} s");
+    let reuse = args.multigrid_reuse;
+    println!(
+        "dam break, {threads} thread(s), end time {end} s, multigrid hierarchy built every {reuse} solve(s)"
+    );
     println!(
         "| spacing m | Δt ms | scheme | preconditioner | particles | fluid | steps | µs/particle-step | \
          ms/step | PPE solve % | AMG setup % | neighbours % | predict % | ppe_assembly % | correct % |          iterations/solve (max) | other load (cores) | outcome |"
@@ -204,7 +221,7 @@ fn main() {
             .iter()
             .flat_map(|s| pres.iter().map(move |p| (s, p)))
         {
-            let r = run(l0, dt, end, pre, scheme, threads);
+            let r = run(l0, dt, end, Choice { pre, scheme, reuse }, threads);
             let w = r.wall.as_secs_f64();
             println!(
                 "| {} | {:.2} | {:?} | {:?} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) | {:.2} | {} |",

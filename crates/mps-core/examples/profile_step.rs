@@ -8,7 +8,7 @@
 //! cargo run --release -p mps-core --example profile_step -- \
 //!     [--sizes 2k,10k,50k] [--threads 1,2] [--steps 200] [--settle 20] \
 //!     [--solver pcg|cholesky] [--preconditioner jacobi|amg] [--tolerance 1e-8] \
-//!     [--projection approximate|mixed|exact|default]
+//!     [--projection approximate|mixed|exact|default] [--multigrid-reuse 1]
 //! ```
 //!
 //! Every tank is 2:1 (width = 2 × depth), walls 1.2 × depth high, with the
@@ -252,6 +252,9 @@ struct Args {
     /// CG relative tolerance (default: the solver's).
     #[arg(long)]
     tolerance: Option<f64>,
+    /// Solves per build of the AMG hierarchy (default: the solver's, 1).
+    #[arg(long)]
+    multigrid_reuse: Option<usize>,
     /// Projection (default: the paper's scheme, number-density source).
     #[arg(long, value_enum)]
     projection: Option<ProjectionArg>,
@@ -291,10 +294,14 @@ fn protocol(args: &Args) -> Protocol {
     } else if let LinearSolver::ConjugateGradient {
         tolerance: tol,
         preconditioner: pre,
+        multigrid_reuse,
         ..
     } = &mut pr.solver
     {
         *pre = preconditioner;
+        if let Some(r) = args.multigrid_reuse {
+            *multigrid_reuse = r;
+        }
         if let Some(t) = args.tolerance {
             *tol = t;
         }

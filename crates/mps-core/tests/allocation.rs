@@ -45,6 +45,7 @@ fn cases() -> Vec<(&'static str, SolverConfig)> {
         tolerance: 1e-8,
         max_iterations: 10_000,
         preconditioner: pre,
+        multigrid_reuse: 1,
     };
     vec![
         ("paper scheme", base),
@@ -68,6 +69,16 @@ fn cases() -> Vec<(&'static str, SolverConfig)> {
             }),
         ),
         ("default (the consistent scheme)", default),
+        ("default, multigrid hierarchy reused for 4 solves", {
+            let mut cfg = default;
+            cfg.ppe.solver = LinearSolver::ConjugateGradient {
+                tolerance: 1e-8,
+                max_iterations: 10_000,
+                preconditioner: Preconditioner::SmoothedAggregation,
+                multigrid_reuse: 4,
+            };
+            cfg
+        }),
     ]
 }
 

@@ -45,10 +45,16 @@ fn system(width: f64, depth: f64, l0: f64, jitter: f64) -> (Particles, Approxima
 }
 
 fn cg(tolerance: f64, preconditioner: Preconditioner) -> LinearSolver {
+    cg_reused(tolerance, preconditioner, 1)
+}
+
+/// CG with the multigrid hierarchy built once every `reuse` solves.
+fn cg_reused(tolerance: f64, preconditioner: Preconditioner, reuse: usize) -> LinearSolver {
     LinearSolver::ConjugateGradient {
         tolerance,
         max_iterations: 5000,
         preconditioner,
+        multigrid_reuse: reuse,
     }
 }
 
@@ -143,11 +149,11 @@ fn v_cycle_is_symmetric_and_positive() {
         let (mut mx, mut my) = (vec![0.0; m], vec![0.0; m]);
         sys.assembly
             .system
-            .apply_preconditioner(AMG, &x, &mut mx)
+            .apply_preconditioner(AMG, 1, &x, &mut mx)
             .unwrap();
         sys.assembly
             .system
-            .apply_preconditioner(AMG, &y, &mut my)
+            .apply_preconditioner(AMG, 1, &y, &mut my)
             .unwrap();
         let (a, b) = (dot(&mx, &y), dot(&x, &my));
         let scale = dot(&mx, &mx).sqrt() * dot(&y, &y).sqrt();
@@ -155,6 +161,130 @@ fn v_cycle_is_symmetric_and_positive() {
         assert!((a - b).abs() <= 1e-12 * scale, "{a} vs {b}");
         assert!(dot(&mx, &x) > 0.0);
     }
+}
+
+/// A hierarchy built on one tank's matrix and reused for the next one's (the
+/// same tank with each particle moved by up to 0.01 l0, about a step's
+/// motion, its unknowns matched by particle, and one in twenty of them taken
+/// as new, so that they have no prolongator row). CG still reaches its
+/// tolerance on the new matrix, and the reused cycle is symmetric and positive.
+/// Its iterations stay within three of a hierarchy of its own: with the
+/// setup about a fifth of a step and an iteration about a fortieth, the
+/// reuse pays up to some six more iterations, and this bound is half that
+/// (measured when written: 13 against 10).
+#[test]
+fn a_reused_hierarchy_preconditions_the_next_matrix() {
+    let reuse = cg_reused(1e-8, AMG, 100);
+    let (p, mut first) = system(1.0, 0.4, 0.01, 0.1);
+    let (_, mut next) = system(1.0, 0.4, 0.01, 0.11);
+    let rhs = |sys: &mut ApproximateProjection| {
+        let b: Vec<f64> = sys
+            .assembly
+            .particle_of
+            .iter()
+            .map(|&i| (3.0 * p.pos[i as usize].x).cos())
+            .collect();
+        sys.assembly.system.rhs.copy_from_slice(&b);
+    };
+    rhs(&mut first);
+    rhs(&mut next);
+    let mut pressure = vec![0.0; p.len()];
+    let own = next
+        .solve(&cg(1e-8, AMG), &mut pressure)
+        .expect("solves")
+        .iterations;
+    // The first solve builds the hierarchy; the next matrix goes into the
+    // same system, which then reuses it.
+    first.solve(&reuse, &mut pressure).expect("solves");
+    let unknown_of = first.assembly.unknown_of.clone();
+    let sys = &mut first.assembly.system;
+    let new = &next.assembly.system;
+    sys.matrix = new.matrix.clone();
+    sys.diag = new.diag.clone();
+    sys.rhs = new.rhs.clone();
+    sys.x = vec![0.0; new.rhs.len()];
+    sys.previous_unknown = next
+        .assembly
+        .particle_of
+        .iter()
+        .enumerate()
+        .map(|(u, &i)| {
+            if u % 20 == 7 {
+                u32::MAX
+            } else {
+                unknown_of[i as usize]
+            }
+        })
+        .collect();
+    let stats = sys
+        .solve(&reuse, faer::Par::Seq)
+        .expect("the reused hierarchy solves");
+    println!(
+        "{} unknowns: {} iterations with the reused hierarchy, {own} with its own; residual {:.1e}",
+        sys.n(),
+        stats.iterations,
+        stats.residual
+    );
+    assert!(stats.residual <= 1e-8);
+    assert!(
+        stats.iterations <= own + 3,
+        "{} against {own}",
+        stats.iterations
+    );
+    // From here on the unknowns continue themselves: the cycle stays the same.
+    let m = sys.n();
+    sys.previous_unknown = (0..m as u32).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut vec = || -> Vec<f64> { (0..m).map(|_| rng.random_range(-1.0..1.0)).collect() };
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    for _ in 0..3 {
+        let (x, y) = (vec(), vec());
+        let (mut mx, mut my) = (vec![0.0; m], vec![0.0; m]);
+        sys.apply_preconditioner(AMG, 100, &x, &mut mx).unwrap();
+        sys.apply_preconditioner(AMG, 100, &y, &mut my).unwrap();
+        let (a, b) = (dot(&mx, &y), dot(&x, &my));
+        let scale = dot(&mx, &mx).sqrt() * dot(&y, &y).sqrt();
+        assert!((a - b).abs() <= 1e-12 * scale, "{a} vs {b}");
+        assert!(dot(&mx, &x) > 0.0);
+    }
+}
+
+/// Still water over 40 steps with the hierarchy built every 8 solves: the
+/// same bits at one and two threads, and pressures within 1e-6 ρ g h of
+/// those of a hierarchy rebuilt every solve (both solve to 1e-8).
+#[test]
+fn a_reused_hierarchy_is_deterministic_and_agrees_with_a_rebuilt_one() {
+    let run_with = |threads: usize, reuse: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let l0 = 0.5 / 30.0;
+            let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
+            cfg.ppe.solver = cg_reused(1e-8, AMG, reuse);
+            let p = still_water_tank(1.0, 0.5, 0.7, l0, dummy_layers_for(3.1));
+            let mut sim = Simulation::new(p, cfg).unwrap();
+            let mut its = 0;
+            for _ in 0..40 {
+                its += sim.step().unwrap().ppe_iterations;
+            }
+            (sim.particles.pressure, its)
+        })
+    };
+    let (a, ia) = run_with(1, 8);
+    let (b, ib) = run_with(2, 8);
+    let (c, ic) = run_with(1, 1);
+    let bits = |v: &[f64]| v.iter().map(|p| p.to_bits()).collect::<Vec<_>>();
+    let diff = a
+        .iter()
+        .zip(&c)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    println!("iterations in 40 steps: {ia} (reused, 1 thread), {ib} (2 threads), {ic} (rebuilt); max |Δp| {diff:.2e} Pa");
+    assert_eq!(ia, ib);
+    assert_eq!(bits(&a), bits(&b));
+    assert!(diff < 1e-6 * 1000.0 * 9.81 * 0.5, "{diff} Pa");
 }
 
 #[test]

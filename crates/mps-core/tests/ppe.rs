@@ -49,6 +49,7 @@ const SOLVERS: [LinearSolver; 2] = [
         tolerance: 1e-12,
         max_iterations: 5000,
         preconditioner: mps_core::ppe::Preconditioner::Jacobi,
+        multigrid_reuse: 1,
     },
     LinearSolver::Cholesky,
 ];
@@ -158,6 +159,7 @@ fn non_convergence_is_a_typed_error() {
         tolerance: 1e-12,
         max_iterations: 3,
         preconditioner: mps_core::ppe::Preconditioner::Jacobi,
+        multigrid_reuse: 1,
     };
     match sys.solve(&solver, &mut pressure) {
         Err(mps_core::PpeError::NotConverged {

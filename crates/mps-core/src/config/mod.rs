@@ -353,7 +353,7 @@ pub(crate) fn positive(name: &str, v: f64) -> Result<(), ConfigError> {
 
 #[cfg(test)]
 mod tests {
-    use super::ppe::{Projection, SourceTerm};
+    use super::ppe::{LinearSolver, Projection, SourceTerm};
     use super::*;
 
     #[test]
@@ -408,6 +408,25 @@ mod tests {
             density_excess: Default::default(),
         };
         assert_eq!(field(&cfg), Err("ppe.projection.stabilisation".into()));
+    }
+
+    #[test]
+    fn a_multigrid_reuse_of_zero_is_refused_by_name() {
+        let mut cfg = SolverConfig::water(0.01, 1e-3);
+        let field = |cfg: &SolverConfig| cfg.validate().map(|_| ()).map_err(|e| e.field);
+        for (reuse, want) in [
+            (1, Ok(())),
+            (8, Ok(())),
+            (0, Err("ppe.solver.multigrid_reuse")),
+        ] {
+            cfg.ppe.solver = LinearSolver::ConjugateGradient {
+                tolerance: 1e-8,
+                max_iterations: 100,
+                preconditioner: Default::default(),
+                multigrid_reuse: reuse,
+            };
+            assert_eq!(field(&cfg), want.map_err(String::from), "reuse {reuse}");
+        }
     }
 
     /// Deserialises an empty table through serde's defaults.

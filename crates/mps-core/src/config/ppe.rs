@@ -178,6 +178,14 @@ pub enum LinearSolver {
         /// Default smoothed aggregation.
         #[serde(default)]
         preconditioner: Preconditioner,
+        /// The multigrid hierarchy is built from one solve's matrix and used
+        /// by this many solves in all, its unknowns followed by particle
+        /// (method §5); CG still solves each step's own matrix to
+        /// `tolerance`. 1, the default, rebuilds it for every solve. A run
+        /// resumed from a checkpoint rebuilds at its first solve, so with a
+        /// reuse above 1 it leaves the unbroken run's bits by round-off.
+        #[serde(default = "default_multigrid_reuse")]
+        multigrid_reuse: usize,
     },
     /// Sparse Cholesky factorisation (faer), exact up to round-off.
     Cholesky,
@@ -189,6 +197,9 @@ fn default_tolerance() -> f64 {
 fn default_max_iterations() -> usize {
     10_000
 }
+fn default_multigrid_reuse() -> usize {
+    1
+}
 
 impl Default for LinearSolver {
     fn default() -> Self {
@@ -196,6 +207,7 @@ impl Default for LinearSolver {
             tolerance: default_tolerance(),
             max_iterations: default_max_iterations(),
             preconditioner: Preconditioner::SmoothedAggregation,
+            multigrid_reuse: default_multigrid_reuse(),
         }
     }
 }
@@ -231,14 +243,21 @@ impl Projection {
 }
 
 impl LinearSolver {
-    /// Checks the tolerance and iteration cap of CG.
+    /// Checks the tolerance, iteration cap and multigrid reuse of CG.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if let LinearSolver::ConjugateGradient {
             tolerance,
             max_iterations,
+            multigrid_reuse,
             ..
         } = *self
         {
+            if multigrid_reuse == 0 {
+                return Err(ConfigError::new(
+                    "multigrid_reuse",
+                    "must be >= 1 (1 rebuilds the hierarchy for every solve)".into(),
+                ));
+            }
             if !(tolerance > 0.0 && tolerance < 1.0) {
                 return Err(ConfigError::new(
                     "tolerance",

@@ -114,7 +114,37 @@ pub struct Hierarchy {
     stripes: Vec<Stripe>,
     /// Setups done (for the refresh of the ρ estimates).
     setups: usize,
+    /// The state of a hierarchy reused across solves ([`Hierarchy::setup_reused`]).
+    frozen: Frozen,
 }
+
+/// A hierarchy kept for several solves (method §5): its coarse levels stay
+/// as built, and its finest level takes each solve's own matrix, with the
+/// rows of the prolongator that was built carried over by unknown.
+#[derive(Debug, Clone, Default)]
+struct Frozen {
+    /// Whether the hierarchy is kept this way.
+    active: bool,
+    /// Whether every solve since the build had the build's unknowns, each
+    /// continuing itself: the cycle then runs on the build's matrix `a`
+    /// whole, finest level included, and nothing is formed again.
+    same_unknowns: bool,
+    /// The finest matrix of the build.
+    a: CsrMatrix,
+    /// The finest level's prolongator as built (rows: the unknowns of that solve).
+    p: CsrMatrix,
+    /// Solves since the build.
+    age: usize,
+    /// For each current unknown, the unknown of the build that it continues, or `u32::MAX`.
+    of_current: Vec<u32>,
+    /// Scratch: the next map, and a mark per unknown of the build.
+    next: Vec<u32>,
+    seen: Vec<bool>,
+}
+
+/// A reused hierarchy is rebuilt when fewer than this fraction of the
+/// current unknowns continue one of the unknowns it was built for.
+const MIN_KEPT: f64 = 0.9;
 
 /// What a multigrid setup carries over from the earlier ones: the
 /// spectral-radius estimates of every level allocated so far (ρ(D⁻¹A),
@@ -151,6 +181,7 @@ impl Hierarchy {
     /// Takes `cache` as if the setups it counts had been done here; the
     /// levels' matrices are rebuilt by the next setup.
     pub fn restore_cache(&mut self, cache: &MultigridCache) {
+        self.frozen.active = false;
         self.levels.clear();
         self.levels
             .extend(cache.spectral_radii.iter().map(|&rho| Level {
@@ -160,8 +191,115 @@ impl Hierarchy {
         self.setups = cache.setups;
     }
 
+    /// Builds the hierarchy for `a0` every `reuse` solves and reuses it for
+    /// the solves in between (method §5). `previous` gives, for each unknown
+    /// of `a0`, the unknown of the last solve that it continues (`u32::MAX`
+    /// for a new one); without it, or when fewer than [`MIN_KEPT`] of the
+    /// unknowns are continued, the hierarchy is rebuilt. With `reuse` = 1 this
+    /// is [`Hierarchy::setup`].
+    ///
+    /// A reused hierarchy keeps its aggregates, its coarse operators and its
+    /// ρ estimates. Its finest level is `a0` itself, smoothed with a0's own
+    /// diagonal; the prolongator's rows follow the unknowns (a new unknown has
+    /// none, so only the smoother acts on it), and the restriction and A P
+    /// are formed again from them. The cycle is then still symmetric and
+    /// positive definite (a V(1,1) cycle is for any SPD coarse operator), so
+    /// CG stays valid; only its iteration count depends on how far the
+    /// matrix has moved since the build.
+    pub fn setup_reused(
+        &mut self,
+        a0: &CsrMatrix,
+        diag0: &[f64],
+        reuse: usize,
+        previous: Option<&[u32]>,
+    ) -> Result<(), SolveError> {
+        let f = &mut self.frozen;
+        if reuse > 1 && f.active && f.age + 1 < reuse {
+            if let Some(prev) = previous.filter(|p| p.len() == a0.n()) {
+                let itself = |(u, &q): (usize, &u32)| q as usize == u;
+                if f.same_unknowns && prev.len() == f.a.n() && prev.iter().enumerate().all(itself) {
+                    f.age += 1;
+                    return Ok(());
+                }
+                if f.follow(prev) {
+                    f.same_unknowns = false;
+                    f.age += 1;
+                    self.refresh_finest(a0, diag0);
+                    return Ok(());
+                }
+            }
+        }
+        self.setup(a0, diag0)?;
+        if reuse > 1 && self.used > 1 {
+            let f = &mut self.frozen;
+            f.p.copy_from(&self.levels[0].p);
+            f.a.copy_from(a0);
+            f.same_unknowns = true;
+            let n = a0.n() as u32;
+            f.of_current.clear();
+            room(&mut f.of_current, n as usize);
+            f.of_current.extend(0..n);
+            f.age = 0;
+            f.active = true;
+        }
+        Ok(())
+    }
+
+    /// The finest level of a reused hierarchy for `a0`: its diagonal and
+    /// smoother, the prolongator's rows by [`Frozen::of_current`], the
+    /// restriction and A P (which the post-smoothing residual needs; taking
+    /// that residual from A instead, one more pass over A per cycle, cost as
+    /// many instructions as the product saved).
+    fn refresh_finest(&mut self, a0: &CsrMatrix, diag0: &[f64]) {
+        let nc = self.levels[1].a.n();
+        let n = a0.n();
+        let lv = &mut self.levels[0];
+        lv.diag.clear();
+        room(&mut lv.diag, n);
+        lv.diag.extend_from_slice(diag0);
+        for v in [&mut lv.x, &mut lv.b, &mut lv.t] {
+            set_len(v, n, 0.0);
+        }
+        let w = 4.0 / 3.0 / lv.rho.0;
+        set_len(&mut lv.smooth, n, 0.0);
+        lv.smooth
+            .par_iter_mut()
+            .zip(lv.diag.par_iter())
+            .for_each(|(s, d)| *s = w / d);
+        let (built, map) = (&self.frozen.p, &self.frozen.of_current);
+        let row_len = |u: usize| match map[u] {
+            u32::MAX => 0,
+            k => built.row_ptr[k as usize + 1] - built.row_ptr[k as usize],
+        };
+        let p = &mut lv.p;
+        p.row_ptr.clear();
+        room(&mut p.row_ptr, n + 1);
+        p.row_ptr.push(0);
+        for u in 0..n {
+            let last = p.row_ptr[u];
+            p.row_ptr.push(last + row_len(u));
+        }
+        set_len_for_overwrite(&mut p.cols, p.row_ptr[n], 0);
+        set_len_for_overwrite(&mut p.vals, p.row_ptr[n], 0.0);
+        par_fill_rows(
+            &p.row_ptr,
+            (&mut p.cols[..], &mut p.vals[..]),
+            |u, (cols, vals)| {
+                let k = map[u] as usize;
+                if map[u] != u32::MAX {
+                    let (from, to) = (built.row_ptr[k], built.row_ptr[k + 1]);
+                    cols.copy_from_slice(&built.cols[from..to]);
+                    vals.copy_from_slice(&built.vals[from..to]);
+                }
+            },
+        );
+        transpose(&lv.p, nc, &mut lv.r, &mut self.cursor);
+        spgemm(a0, &lv.p, nc, &mut lv.ap, &mut self.stripes);
+    }
+
     /// Builds the hierarchy for `a0` (symmetric positive definite, diagonal `diag0`).
     pub fn setup(&mut self, a0: &CsrMatrix, diag0: &[f64]) -> Result<(), SolveError> {
+        self.frozen.active = false;
         if self.stripes.len() != STRIPES {
             self.stripes.resize_with(STRIPES, Stripe::default);
         }
@@ -271,7 +409,23 @@ impl Hierarchy {
     /// Jacobi), restrict t; after the coarse correction e, x += P e and the
     /// post-smoothing residual b − A x = t − (A P) e uses the stored A P (a
     /// third as many entries as A on the finest level), then x += S t.
+    ///
+    /// While a reused hierarchy has seen only its build's unknowns, the cycle
+    /// runs on the build's matrix, finest level included (method §5).
     pub fn apply(&mut self, a0: &CsrMatrix, r: &[f64], z: &mut [f64]) {
+        let f = &self.frozen;
+        if f.active && f.same_unknowns && f.age > 0 {
+            // Taken out and put back: the buffers move, nothing is allocated.
+            let built = std::mem::take(&mut self.frozen.a);
+            self.cycle(&built, r, z);
+            self.frozen.a = built;
+        } else {
+            self.cycle(a0, r, z);
+        }
+    }
+
+    /// One V(1,1) cycle with `a0` as the finest level's matrix.
+    fn cycle(&mut self, a0: &CsrMatrix, r: &[f64], z: &mut [f64]) {
         let nl = self.used;
         self.levels[0].b.copy_from_slice(r);
         // Down: pre-smooth from zero, restrict the residual.
@@ -313,6 +467,39 @@ impl Hierarchy {
             });
         }
         z.copy_from_slice(&self.levels[0].x);
+    }
+}
+
+impl Frozen {
+    /// Maps the current unknowns onto the build's through `previous` (each
+    /// current unknown's unknown in the last solve); false if too few are
+    /// continued or the map is not one to one, and the hierarchy must be
+    /// rebuilt.
+    fn follow(&mut self, previous: &[u32]) -> bool {
+        let old = &self.of_current;
+        self.next.clear();
+        room(&mut self.next, previous.len());
+        self.next
+            .extend(previous.iter().map(|&q| match old.get(q as usize) {
+                Some(&k) => k,
+                None => u32::MAX,
+            }));
+        let kept = self.next.iter().filter(|&&k| k != u32::MAX).count();
+        if (kept as f64) < MIN_KEPT * previous.len() as f64 {
+            return false;
+        }
+        set_len(&mut self.seen, self.p.n(), false);
+        for &k in &self.next {
+            if k == u32::MAX {
+                continue;
+            }
+            match self.seen.get_mut(k as usize) {
+                Some(s) if !*s => *s = true,
+                _ => return false,
+            }
+        }
+        std::mem::swap(&mut self.of_current, &mut self.next);
+        true
     }
 }
 

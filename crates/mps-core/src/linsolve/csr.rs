@@ -1,5 +1,6 @@
 //! Sparse matrices in compressed-row form, stored as a struct of arrays.
 
+use super::room;
 use crate::neighbours::BLOCK;
 use rayon::prelude::*;
 
@@ -71,12 +72,26 @@ impl CsrMatrix {
         self.vals.clear();
     }
 
+    /// Makes this a copy of `other`, reusing the buffers.
+    pub fn copy_from(&mut self, other: &CsrMatrix) {
+        copy_into(&mut self.row_ptr, &other.row_ptr);
+        copy_into(&mut self.cols, &other.cols);
+        copy_into(&mut self.vals, &other.vals);
+    }
+
     /// Appends a row of (column, value) entries, columns ascending.
     pub fn push_row(&mut self, row: &[(u32, f64)]) {
         self.cols.extend(row.iter().map(|e| e.0));
         self.vals.extend(row.iter().map(|e| e.1));
         self.row_ptr.push(self.cols.len());
     }
+}
+
+/// `to` = `from`, in `to`'s buffer.
+fn copy_into<T: Copy>(to: &mut Vec<T>, from: &[T]) {
+    to.clear();
+    room(to, from.len());
+    to.extend_from_slice(from);
 }
 
 #[cfg(test)]

@@ -63,6 +63,10 @@ pub struct LinearSystem {
     /// The solution x; its value on entry to [`LinearSystem::solve`] is
     /// the initial guess of CG.
     pub x: Vec<f64>,
+    /// For each unknown, the unknown of the previous solve that it
+    /// continues (`u32::MAX` for a new one); empty when not known. A
+    /// reused multigrid hierarchy follows its unknowns through it.
+    pub previous_unknown: Vec<u32>,
     r: Vec<f64>,
     z: Vec<f64>,
     p: Vec<f64>,
@@ -98,8 +102,10 @@ impl LinearSystem {
                 tolerance,
                 max_iterations,
                 preconditioner,
+                multigrid_reuse,
             } => {
-                let (iterations, residual) = self.pcg(tolerance, max_iterations, preconditioner)?;
+                let (iterations, residual) =
+                    self.pcg(tolerance, max_iterations, preconditioner, multigrid_reuse)?;
                 Ok(SolveStats {
                     iterations,
                     residual,
@@ -132,12 +138,16 @@ impl LinearSystem {
         }
     }
 
-    /// Sets the preconditioner up for the matrix (the multigrid hierarchy;
-    /// nothing for Jacobi) and records how long that took.
-    fn set_up(&mut self, pre: Preconditioner) -> Result<(), SolveError> {
+    /// Sets the preconditioner up for the matrix (the multigrid hierarchy,
+    /// built or reused as `reuse` says; nothing for Jacobi) and records how
+    /// long that took.
+    fn set_up(&mut self, pre: Preconditioner, reuse: usize) -> Result<(), SolveError> {
         let t = Instant::now();
         if pre == Preconditioner::SmoothedAggregation {
-            self.amg.setup(&self.matrix, &self.diag)?;
+            let previous =
+                (!self.previous_unknown.is_empty()).then_some(&self.previous_unknown[..]);
+            self.amg
+                .setup_reused(&self.matrix, &self.diag, reuse, previous)?;
         }
         self.setup_time = t.elapsed();
         Ok(())
@@ -166,11 +176,13 @@ impl LinearSystem {
         self.amg.restore_cache(cache);
     }
 
-    /// z = M⁻¹ r for the matrix (sets the preconditioner up first): for
-    /// tests of the preconditioner's symmetry.
+    /// z = M⁻¹ r for the matrix (sets the preconditioner up first, as a
+    /// solve with multigrid reuse `reuse` would): for tests of the
+    /// preconditioner's symmetry.
     pub fn apply_preconditioner(
         &mut self,
         pre: Preconditioner,
+        reuse: usize,
         r: &[f64],
         z: &mut [f64],
     ) -> Result<(), SolveError> {
@@ -181,7 +193,7 @@ impl LinearSystem {
                 }
             }
             Preconditioner::SmoothedAggregation => {
-                self.amg.setup(&self.matrix, &self.diag)?;
+                self.set_up(pre, reuse)?;
                 self.amg.apply(&self.matrix, r, z);
             }
         }

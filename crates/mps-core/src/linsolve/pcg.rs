@@ -7,15 +7,17 @@ use rayon::prelude::*;
 
 impl LinearSystem {
     /// Preconditioned conjugate gradient from the guess in `x`; returns the
-    /// iterations and the final relative residual.
+    /// iterations and the final relative residual. `reuse` is the multigrid
+    /// hierarchy's number of solves per build.
     pub(super) fn pcg(
         &mut self,
         tol: f64,
         max_it: usize,
         pre: Preconditioner,
+        reuse: usize,
     ) -> Result<(usize, f64), SolveError> {
         let m = self.n();
-        self.set_up(pre)?;
+        self.set_up(pre, reuse)?;
         let (a, b) = (&self.matrix, &self.rhs);
         let (x, r, z, p, q) = (
             &mut self.x,

@@ -20,7 +20,7 @@ pub use approximate::ApproximateProjection;
 pub use exact::ExactProjection;
 
 use crate::config::SolverConfig;
-use crate::linsolve::{LinearSystem, Pinning, SolveError};
+use crate::linsolve::{room, LinearSystem, Pinning, SolveError};
 use crate::neighbours::NeighbourList;
 use crate::operators::{Operators, DIM};
 use crate::particles::{Kind, Particles};
@@ -126,6 +126,9 @@ pub struct Assembly {
     pub unknown_of: Vec<u32>,
     /// Groups without a fixed pressure and the unknown pinned in each.
     pub pinning: Pinning,
+    /// [`Assembly::unknown_of`] of the last solve, kept when the multigrid
+    /// hierarchy is reused across solves.
+    last_unknown_of: Vec<u32>,
 }
 
 impl Assembly {
@@ -188,6 +191,24 @@ impl Assembly {
             pinned_groups: self.pinning.pinned.len(),
             ..PpeInfo::default()
         };
+        // A reused hierarchy follows the unknowns by particle (method §5).
+        sys.previous_unknown.clear();
+        if let LinearSolver::ConjugateGradient {
+            multigrid_reuse: 2..,
+            ..
+        } = solver
+        {
+            let last = &self.last_unknown_of;
+            room(&mut sys.previous_unknown, m);
+            sys.previous_unknown.extend(
+                self.particle_of
+                    .iter()
+                    .map(|&i| last.get(i as usize).copied().unwrap_or(u32::MAX)),
+            );
+            self.last_unknown_of.clear();
+            room(&mut self.last_unknown_of, self.unknown_of.len());
+            self.last_unknown_of.extend_from_slice(&self.unknown_of);
+        }
         if m > 0 {
             let stats = sys.solve(solver, CHOLESKY_PARALLELISM)?;
             info.iterations = stats.iterations;
