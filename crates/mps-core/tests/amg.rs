@@ -168,10 +168,11 @@ fn v_cycle_is_symmetric_and_positive() {
 /// motion, its unknowns matched by particle, and one in twenty of them taken
 /// as new, so that they have no prolongator row). CG still reaches its
 /// tolerance on the new matrix, and the reused cycle is symmetric and positive.
-/// Its iterations stay within three of a hierarchy of its own: with the
-/// setup about a fifth of a step and an iteration about a fortieth, the
-/// reuse pays up to some six more iterations, and this bound is half that
-/// (measured when written: 13 against 10).
+/// Its iterations stay within three of a hierarchy of its own. In this form
+/// (the unknowns changed) the reuse saves about a third of a setup, some 7 %
+/// of a still-water step, and an iteration costs about 2.3 %
+/// (reports/performance.md), so three more is where it stops paying.
+/// Measured when written: 13 against 10, at the bound.
 #[test]
 fn a_reused_hierarchy_preconditions_the_next_matrix() {
     let reuse = cg_reused(1e-8, AMG, 100);
