@@ -119,8 +119,9 @@ pub struct Hierarchy {
 }
 
 /// A hierarchy kept for several solves (method §5): its coarse levels stay
-/// as built, and its finest level takes each solve's own matrix, with the
-/// rows of the prolongator that was built carried over by unknown.
+/// as built. While the unknowns stay the build's, so does its finest level;
+/// after they change, the finest level takes each solve's own matrix, with
+/// the rows of the prolongator that was built carried over by unknown.
 #[derive(Debug, Clone, Default)]
 struct Frozen {
     /// Whether the hierarchy is kept this way.
@@ -199,7 +200,10 @@ impl Hierarchy {
     /// is [`Hierarchy::setup`].
     ///
     /// A reused hierarchy keeps its aggregates, its coarse operators and its
-    /// ρ estimates. Its finest level is `a0` itself, smoothed with a0's own
+    /// ρ estimates. While every solve since the build has had the build's
+    /// unknowns, each continuing itself, nothing is formed again and the
+    /// cycle runs on the build's matrix. After that its finest level is
+    /// `a0` itself, smoothed with a0's own
     /// diagonal; the prolongator's rows follow the unknowns (a new unknown has
     /// none, so only the smoother acts on it), and the restriction and A P
     /// are formed again from them. The cycle is then still symmetric and
