@@ -4,6 +4,7 @@
 //! one and two threads.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
+use mps_core::linsolve::LinearSystem;
 use mps_core::ppe::{ApproximateProjection, PpeInput, Preconditioner};
 use mps_core::{
     Kernel, LinearSolver, Particles, PressureProjection, Radii, Simulation, SolverConfig, Vec2,
@@ -140,21 +141,22 @@ fn iterations_stay_flat_as_n_grows() {
 #[test]
 fn v_cycle_is_symmetric_and_positive() {
     let (_, mut sys) = system(1.0, 0.4, 0.01, 0.1);
-    let m = sys.unknowns();
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    assert_symmetric_positive(&mut sys.assembly.system, 1, 9);
+}
+
+/// <M x, y> = <x, M y> to round-off and <M x, x> > 0 for three pairs of
+/// random vectors (seeded by `seed`), M the V-cycle a solve with multigrid
+/// reuse `reuse` would set up.
+fn assert_symmetric_positive(sys: &mut LinearSystem, reuse: usize, seed: u64) {
+    let m = sys.n();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut vec = || -> Vec<f64> { (0..m).map(|_| rng.random_range(-1.0..1.0)).collect() };
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     for _ in 0..3 {
         let (x, y) = (vec(), vec());
         let (mut mx, mut my) = (vec![0.0; m], vec![0.0; m]);
-        sys.assembly
-            .system
-            .apply_preconditioner(AMG, 1, &x, &mut mx)
-            .unwrap();
-        sys.assembly
-            .system
-            .apply_preconditioner(AMG, 1, &y, &mut my)
-            .unwrap();
+        sys.apply_preconditioner(AMG, reuse, &x, &mut mx).unwrap();
+        sys.apply_preconditioner(AMG, reuse, &y, &mut my).unwrap();
         let (a, b) = (dot(&mx, &y), dot(&x, &my));
         let scale = dot(&mx, &mx).sqrt() * dot(&y, &y).sqrt();
         println!("<Mx, y> = {a:.15e}, <x, My> = {b:.15e}");
@@ -233,21 +235,30 @@ fn a_reused_hierarchy_preconditions_the_next_matrix() {
         stats.iterations
     );
     // From here on the unknowns continue themselves: the cycle stays the same.
-    let m = sys.n();
-    sys.previous_unknown = (0..m as u32).collect();
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut vec = || -> Vec<f64> { (0..m).map(|_| rng.random_range(-1.0..1.0)).collect() };
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    for _ in 0..3 {
-        let (x, y) = (vec(), vec());
-        let (mut mx, mut my) = (vec![0.0; m], vec![0.0; m]);
-        sys.apply_preconditioner(AMG, 100, &x, &mut mx).unwrap();
-        sys.apply_preconditioner(AMG, 100, &y, &mut my).unwrap();
-        let (a, b) = (dot(&mx, &y), dot(&x, &my));
-        let scale = dot(&mx, &mx).sqrt() * dot(&y, &y).sqrt();
-        assert!((a - b).abs() <= 1e-12 * scale, "{a} vs {b}");
-        assert!(dot(&mx, &x) > 0.0);
-    }
+    sys.previous_unknown = (0..sys.n() as u32).collect();
+    assert_symmetric_positive(sys, 100, 11);
+}
+
+/// 40 steps of still water (1.0 × 0.5 m, l0 = 0.5/30) on `threads`
+/// threads with AMG-CG at 1e-8, the hierarchy built every `reuse` solves:
+/// the particles and the iterations summed.
+fn still_water(threads: usize, reuse: usize) -> (Particles, usize) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let l0 = 0.5 / 30.0;
+        let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
+        cfg.ppe.solver = cg_reused(1e-8, AMG, reuse);
+        let p = still_water_tank(1.0, 0.5, 0.7, l0, dummy_layers_for(3.1));
+        let mut sim = Simulation::new(p, cfg).unwrap();
+        let mut its = 0;
+        for _ in 0..40 {
+            its += sim.step().unwrap().ppe_iterations;
+        }
+        (sim.particles, its)
+    })
 }
 
 /// Still water over 40 steps with the hierarchy built every 8 solves: the
@@ -255,27 +266,8 @@ fn a_reused_hierarchy_preconditions_the_next_matrix() {
 /// those of a hierarchy rebuilt every solve (both solve to 1e-8).
 #[test]
 fn a_reused_hierarchy_is_deterministic_and_agrees_with_a_rebuilt_one() {
-    let run_with = |threads: usize, reuse: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let l0 = 0.5 / 30.0;
-            let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
-            cfg.ppe.solver = cg_reused(1e-8, AMG, reuse);
-            let p = still_water_tank(1.0, 0.5, 0.7, l0, dummy_layers_for(3.1));
-            let mut sim = Simulation::new(p, cfg).unwrap();
-            let mut its = 0;
-            for _ in 0..40 {
-                its += sim.step().unwrap().ppe_iterations;
-            }
-            (sim.particles.pressure, its)
-        })
-    };
-    let (a, ia) = run_with(1, 8);
-    let (b, ib) = run_with(2, 8);
-    let (c, ic) = run_with(1, 1);
+    let ((pa, ia), (pb, ib), (pc, ic)) = (still_water(1, 8), still_water(2, 8), still_water(1, 1));
+    let (a, b, c) = (pa.pressure, pb.pressure, pc.pressure);
     let bits = |v: &[f64]| v.iter().map(|p| p.to_bits()).collect::<Vec<_>>();
     let diff = a
         .iter()
@@ -290,25 +282,7 @@ fn a_reused_hierarchy_is_deterministic_and_agrees_with_a_rebuilt_one() {
 
 #[test]
 fn results_are_identical_at_one_and_two_threads_with_amg() {
-    let run_with = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let l0 = 0.5 / 30.0;
-            let mut cfg = SolverConfig::water(l0, 0.1 * l0 / (9.81f64 * 0.5).sqrt());
-            cfg.ppe.solver = cg(1e-8, AMG);
-            let p = still_water_tank(1.0, 0.5, 0.7, l0, dummy_layers_for(3.1));
-            let mut sim = Simulation::new(p, cfg).unwrap();
-            let mut its = 0;
-            for _ in 0..40 {
-                its += sim.step().unwrap().ppe_iterations;
-            }
-            (sim.particles, its)
-        })
-    };
-    let ((a, ia), (b, ib)) = (run_with(1), run_with(2));
+    let ((a, ia), (b, ib)) = (still_water(1, 1), still_water(2, 1));
     println!("{} particles, {ia} / {ib} iterations in 40 steps", a.len());
     let bits = |v: &[Vec2]| {
         v.iter()

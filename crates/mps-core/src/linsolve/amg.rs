@@ -33,7 +33,7 @@
 //! in a fixed order) and the only reductions are max (exact).
 
 use super::cholesky::DenseCholesky;
-use super::{room, set_len, set_len_for_overwrite, CsrMatrix, SolveError};
+use super::{copy_into, room, set_len, set_len_for_overwrite, CsrMatrix, SolveError};
 use crate::neighbours::{par_fill_rows, BLOCK};
 use rayon::prelude::*;
 
@@ -258,9 +258,7 @@ impl Hierarchy {
         let nc = self.levels[1].a.n();
         let n = a0.n();
         let lv = &mut self.levels[0];
-        lv.diag.clear();
-        room(&mut lv.diag, n);
-        lv.diag.extend_from_slice(diag0);
+        copy_into(&mut lv.diag, diag0);
         for v in [&mut lv.x, &mut lv.b, &mut lv.t] {
             set_len(v, n, 0.0);
         }
@@ -289,8 +287,8 @@ impl Hierarchy {
             &p.row_ptr,
             (&mut p.cols[..], &mut p.vals[..]),
             |u, (cols, vals)| {
-                let k = map[u] as usize;
                 if map[u] != u32::MAX {
+                    let k = map[u] as usize;
                     let (from, to) = (built.row_ptr[k], built.row_ptr[k + 1]);
                     cols.copy_from_slice(&built.cols[from..to]);
                     vals.copy_from_slice(&built.vals[from..to]);
@@ -311,12 +309,7 @@ impl Hierarchy {
             self.levels.reserve_exact(MAX_LEVELS + 1);
             self.levels.push(Level::default());
         }
-        {
-            let d = &mut self.levels[0].diag;
-            d.clear();
-            room(d, diag0.len());
-            d.extend_from_slice(diag0);
-        }
+        copy_into(&mut self.levels[0].diag, diag0);
         let refresh = self.setups.is_multiple_of(RHO_REFRESH);
         self.setups += 1;
         let mut k = 0;

@@ -1,6 +1,6 @@
 //! Sparse matrices in compressed-row form, stored as a struct of arrays.
 
-use super::room;
+use super::copy_into;
 use crate::neighbours::BLOCK;
 use rayon::prelude::*;
 
@@ -85,13 +85,6 @@ impl CsrMatrix {
         self.vals.extend(row.iter().map(|e| e.1));
         self.row_ptr.push(self.cols.len());
     }
-}
-
-/// `to` = `from`, in `to`'s buffer.
-fn copy_into<T: Copy>(to: &mut Vec<T>, from: &[T]) {
-    to.clear();
-    room(to, from.len());
-    to.extend_from_slice(from);
 }
 
 #[cfg(test)]

@@ -221,6 +221,13 @@ pub(crate) fn room<T>(v: &mut Vec<T>, n: usize) {
     }
 }
 
+/// `to` = `from`, in `to`'s buffer (with [`room`]'s slack).
+pub(crate) fn copy_into<T: Copy>(to: &mut Vec<T>, from: &[T]) {
+    to.clear();
+    room(to, from.len());
+    to.extend_from_slice(from);
+}
+
 /// Length `n` for a buffer that the caller overwrites entirely: only the
 /// part beyond the old length is initialised.
 pub(crate) fn set_len_for_overwrite<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {

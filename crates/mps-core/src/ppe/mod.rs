@@ -20,7 +20,7 @@ pub use approximate::ApproximateProjection;
 pub use exact::ExactProjection;
 
 use crate::config::SolverConfig;
-use crate::linsolve::{room, LinearSystem, Pinning, SolveError};
+use crate::linsolve::{copy_into, room, LinearSystem, Pinning, SolveError};
 use crate::neighbours::NeighbourList;
 use crate::operators::{Operators, DIM};
 use crate::particles::{Kind, Particles};
@@ -205,9 +205,7 @@ impl Assembly {
                     .iter()
                     .map(|&i| last.get(i as usize).copied().unwrap_or(u32::MAX)),
             );
-            self.last_unknown_of.clear();
-            room(&mut self.last_unknown_of, self.unknown_of.len());
-            self.last_unknown_of.extend_from_slice(&self.unknown_of);
+            copy_into(&mut self.last_unknown_of, &self.unknown_of);
         }
         if m > 0 {
             let stats = sys.solve(solver, CHOLESKY_PARALLELISM)?;
