@@ -1,8 +1,9 @@
 //! A steady-state step allocates nothing: every buffer lives in the
 //! simulation's workspace and is reused.
 
+use mps_core::config::ppe::StabilisationOperator;
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
-use mps_core::ppe::Preconditioner;
+use mps_core::ppe::{Preconditioner, Projection};
 use mps_core::{LinearSolver, Simulation, SolverConfig, SourceTerm};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -77,6 +78,17 @@ fn cases() -> Vec<(&'static str, SolverConfig)> {
                 preconditioner: Preconditioner::SmoothedAggregation,
                 multigrid_reuse: 4,
             };
+            cfg
+        }),
+        ("default, linear-residual stabilisation", {
+            let mut cfg = default;
+            if let Projection::Exact {
+                stabilisation_operator,
+                ..
+            } = &mut cfg.ppe.projection
+            {
+                *stabilisation_operator = StabilisationOperator::LinearResidual;
+            }
             cfg
         }),
     ]

@@ -396,3 +396,50 @@ fn the_smoothed_density_excess_does_not_sum_the_particle_scale_noise() {
     assert!(particle > 0.0);
     assert!(smoothed < particle, "{smoothed} against {particle}");
 }
+
+/// Method §4.5: the stabilisation term S of the exact projection, read as
+/// A(2ε) − A(ε) on a jittered tank, applied to a linear pressure field
+/// a + b·r over the unknowns. The graph Laplacian's S p is not zero on the
+/// one-sided rows (the surface, the bed's and the side walls' rows); the
+/// linear residual's vanishes there too, to round-off of A's entries.
+#[test]
+fn the_linear_residual_stabilisation_costs_a_linear_pressure_field_nothing() {
+    use mps_core::config::ppe::StabilisationOperator;
+    let s = tank(0.02, 0.1, Kernel::QuarticSpline);
+    let worst = |op: StabilisationOperator| {
+        let assembled = |eps: f64| {
+            let mut sys = ExactProjection::new(eps, 0.0, 1.0).with_stabilisation_operator(op);
+            sys.assemble(&input(&s, &s.p.vel, 0.0, 1e-3));
+            sys
+        };
+        let (a1, a2) = (assembled(0.05), assembled(0.1));
+        let particle_of = &a1.assembly.particle_of;
+        assert_eq!(particle_of, &a2.assembly.particle_of);
+        let p: Vec<f64> = particle_of
+            .iter()
+            .map(|&k| {
+                let r = s.p.pos[k as usize];
+                3000.0 - 9810.0 * r.y + 500.0 * r.x
+            })
+            .collect();
+        let m = p.len();
+        let (mut y1, mut y2) = (vec![0.0; m], vec![0.0; m]);
+        a1.assembly.system.matrix.mul_vec(&p, &mut y1);
+        a2.assembly.system.matrix.mul_vec(&p, &mut y2);
+        // S p against the size of A p's terms (|A| |p| by row).
+        let scale = (0..m)
+            .map(|u| {
+                let a = &a1.assembly.system.matrix;
+                a.entries(u).map(|(c, v)| (v * p[c]).abs()).sum::<f64>()
+            })
+            .fold(0.0f64, f64::max);
+        (0..m).map(|u| (y2[u] - y1[u]).abs()).fold(0.0f64, f64::max) / scale
+    };
+    let (laplacian, linear) = (
+        worst(StabilisationOperator::Laplacian),
+        worst(StabilisationOperator::LinearResidual),
+    );
+    println!("largest |S p| / max |A| |p|, linear p: {laplacian:.2e} (graph Laplacian), {linear:.2e} (linear residual)");
+    assert!(laplacian > 1e-3, "the graph Laplacian's S p: {laplacian:e}");
+    assert!(linear < 1e-12, "the linear residual's S p: {linear:e}");
+}

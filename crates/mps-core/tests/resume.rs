@@ -21,6 +21,7 @@ fn config_consistent() -> SolverConfig {
         stabilisation: 0.05,
         density_reference: mps_core::config::ppe::DensityReference::InitialAndShifts,
         density_excess: Default::default(),
+        stabilisation_operator: Default::default(),
     };
     cfg.shifting = mps_core::Shifting::Advective {
         coefficient: 1.0,

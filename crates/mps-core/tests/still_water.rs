@@ -2,7 +2,7 @@
 //! hydrostatic bottom pressure, no particle lost, a flat surface, and the
 //! kinetic energy of the spurious currents.
 
-use mps_core::config::ppe::DensityReference;
+use mps_core::config::ppe::{DensityReference, StabilisationOperator};
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::{
     Bounds, Kind, Particles, Projection, Simulation, SolverConfig, SourceTerm, StepRecord,
@@ -200,7 +200,9 @@ fn still_water_kinetic_energy_decays_with_the_exact_projection() {
 /// fall (their p = 0 neighbours and the one-sided gradient hold them up at
 /// about half of g); with the exact one what is left is the stabilisation
 /// ε K acting on the hydrostatic field at the surface and the walls.
-/// Measured: 2.79 m/s² (0.28 g) and 0.48995 m/s², 0.1 % under the 0.05 g bound.
+/// Measured: 2.79 m/s² (0.28 g) and 0.48995 m/s², 0.1 % under the 0.05 g bound;
+/// with the linear-residual stabilisation (§4.5), which is zero on the
+/// hydrostatic field, 0.0258 m/s².
 #[test]
 fn a_lattice_of_still_water_is_held_up_by_the_exact_projection() {
     let rms_acceleration = |make: fn(f64) -> SolverConfig| {
@@ -216,11 +218,19 @@ fn a_lattice_of_still_water_is_held_up_by_the_exact_projection() {
     };
     let approximate = rms_acceleration(config);
     let exact = rms_acceleration(config_exact);
+    let linear = rms_acceleration(|l0| {
+        let mut cfg = config_exact(l0);
+        set_linear_residual(&mut cfg);
+        cfg
+    });
     println!(
         "one step from rest: rms spurious acceleration {approximate:.3} m/s² (approximate), \
-         {exact:.5} m/s² (exact)"
+         {exact:.5} m/s² (exact), {linear:.5} m/s² (exact, linear-residual stabilisation)"
     );
     assert!(exact < 0.05 * 9.81, "exact projection: {exact} m/s²");
+    // The linear residual costs the hydrostatic field nothing (method §4.5):
+    // what is left is ĜᵀĜ's own, a small part of what ε K leaves.
+    assert!(linear < 0.1 * exact, "linear residual: {linear} m/s²");
 }
 
 /// A horizontal velocity that varies along x, as the solitary wave's does.
@@ -237,6 +247,24 @@ fn add_gaussian_flow(p: &mut Particles) {
 fn config_consistent(l0: f64) -> SolverConfig {
     let mut cfg = config(l0);
     cfg.method = cfg.method.with_consistent_scheme();
+    cfg
+}
+
+/// The exact projection of `cfg` with the linear-residual stabilisation (§4.5).
+fn set_linear_residual(cfg: &mut SolverConfig) {
+    if let Projection::Exact {
+        stabilisation_operator,
+        ..
+    } = &mut cfg.ppe.projection
+    {
+        *stabilisation_operator = StabilisationOperator::LinearResidual;
+    }
+}
+
+/// [`config_consistent`] with the linear-residual stabilisation.
+fn config_linear_residual(l0: f64) -> SolverConfig {
+    let mut cfg = config_consistent(l0);
+    set_linear_residual(&mut cfg);
     cfg
 }
 
@@ -272,6 +300,13 @@ fn results_are_identical_at_one_and_two_threads() {
         },
         ThreadCase {
             make: config_consistent,
+            per_depth: 24.0,
+            steps: 40,
+            moving: true,
+            fewest_fluid: 1025,
+        },
+        ThreadCase {
+            make: config_linear_residual,
             per_depth: 24.0,
             steps: 40,
             moving: true,
@@ -355,6 +390,7 @@ fn config_with_reference(l0: f64, reference: DensityReference) -> SolverConfig {
         stabilisation: 0.05,
         density_reference: reference,
         density_excess: Default::default(),
+        stabilisation_operator: Default::default(),
     };
     cfg
 }

@@ -406,6 +406,7 @@ mod tests {
             stabilisation: 0.0,
             density_reference: Default::default(),
             density_excess: Default::default(),
+            stabilisation_operator: Default::default(),
         };
         assert_eq!(field(&cfg), Err("ppe.projection.stabilisation".into()));
     }

@@ -91,7 +91,27 @@ pub enum Projection {
         /// Default each particle's own.
         #[serde(default)]
         density_excess: DensityExcess,
+        /// The operator of the stabilisation term (method §4.5). Default
+        /// the graph Laplacian.
+        #[serde(default)]
+        stabilisation_operator: StabilisationOperator,
     },
+}
+
+/// The operator of the exact projection's stabilisation term (method §4.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StabilisationOperator {
+    /// ε L, L the graph Laplacian of the Laplacian weights among the
+    /// unknowns, scaled like GᵀG for smooth fields. On a one-sided
+    /// neighbourhood (the surface rows, the bed's wall row) L of a linear
+    /// pressure field is not zero.
+    #[default]
+    Laplacian,
+    /// ε s n0 RᵀR, (R p)_u = p_u minus the weighted least-squares linear fit
+    /// of its neighbours' pressures, at r_u: zero for every linear pressure
+    /// field, one-sided neighbourhoods included.
+    LinearResidual,
 }
 
 /// The excess of number density the exact projection's compression-only
@@ -144,6 +164,7 @@ impl Projection {
             stabilisation: default_stabilisation(),
             density_reference: DensityReference::default(),
             density_excess: DensityExcess::default(),
+            stabilisation_operator: StabilisationOperator::default(),
         }
     }
 }

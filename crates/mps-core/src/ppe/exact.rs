@@ -15,36 +15,74 @@
 
 use super::block_rows::BlockRows;
 use super::{Assembly, PpeInput, PressureProjection};
-use crate::config::ppe::DensityExcess;
+use crate::config::ppe::{DensityExcess, StabilisationOperator};
 use crate::kernel::Kernel;
 use crate::linsolve::{room, set_len_for_overwrite, CsrMatrix};
 use crate::neighbours::{par_fill_rows, NeighbourList};
 use crate::operators::{moment_correction, Operators, DIM};
 use crate::particles::{Kind, Particles};
 use crate::Vec2;
-use nalgebra::Matrix2;
+use nalgebra::{Matrix2, Matrix3, Vector3};
 use rayon::prelude::*;
 
-/// Columns of Ĝ in compressed form: column u holds the entries
-/// `entries[ptr[u]..ptr[u + 1]]`, rows ascending, each (fluid row i, the
-/// entry's place in row i, g_iu). The place is where row i's columns
-/// from u on start, so ĜᵀĜ's upper triangle needs no search.
-#[derive(Debug, Clone, Default)]
-struct Columns {
+/// Columns of a row-stored operator (Ĝ, or R of §4.5) in compressed form:
+/// column u holds the entries `entries[ptr[u]..ptr[u + 1]]`, rows
+/// ascending, each (row i, the entry's place in row i, value). The place is
+/// where row i's columns from u on start, so the upper triangle of the
+/// normal matrix needs no search.
+#[derive(Debug, Clone)]
+struct Columns<T = Vec2> {
     ptr: Vec<usize>,
-    entries: Vec<(u32, u32, Vec2)>,
+    entries: Vec<(u32, u32, T)>,
 }
 
-impl Columns {
+impl<T> Default for Columns<T> {
+    fn default() -> Self {
+        Self {
+            ptr: Vec::new(),
+            entries: Vec::new(),
+        }
+    }
+}
+
+impl<T: Copy + Default + Send + Sync> Columns<T> {
     /// Column `u`.
     #[inline]
-    fn col(&self, u: usize) -> &[(u32, u32, Vec2)] {
+    fn col(&self, u: usize) -> &[(u32, u32, T)] {
         &self.entries[self.ptr[u]..self.ptr[u + 1]]
     }
 
     /// The columns in order.
-    fn iter(&self) -> impl Iterator<Item = &[(u32, u32, Vec2)]> + '_ {
+    fn iter(&self) -> impl Iterator<Item = &[(u32, u32, T)]> + '_ {
         (0..self.ptr.len().saturating_sub(1)).map(move |u| self.col(u))
+    }
+
+    /// The columns of `rows` (m columns): for each, the rows that use it in
+    /// ascending order, with the entry's place in its row; `cursor` is scratch.
+    fn transpose_of(&mut self, rows: &BlockRows<(u32, T)>, m: usize, cursor: &mut Vec<usize>) {
+        self.ptr.clear();
+        self.ptr.resize(m + 1, 0);
+        for row in rows.iter() {
+            for e in row {
+                self.ptr[e.0 as usize + 1] += 1;
+            }
+        }
+        for u in 0..m {
+            self.ptr[u + 1] += self.ptr[u];
+        }
+        let nnz = self.ptr[m];
+        room(&mut self.entries, nnz);
+        self.entries.resize(nnz, (0, 0, T::default()));
+        self.entries.truncate(nnz);
+        cursor.clear();
+        cursor.extend_from_slice(&self.ptr[..m]);
+        for (i, row) in rows.iter().enumerate() {
+            for (k, &(u, g)) in row.iter().enumerate() {
+                let at = &mut cursor[u as usize];
+                self.entries[*at] = (i as u32, k as u32, g);
+                *at += 1;
+            }
+        }
     }
 }
 
@@ -56,6 +94,7 @@ pub struct ExactProjection {
     pub assembly: Assembly,
     stabilisation: f64,
     density_excess: DensityExcess,
+    stabilisation_operator: StabilisationOperator,
     gamma: f64,
     relaxation: f64,
     /// The wall particle of each dummy (or u32::MAX).
@@ -75,7 +114,11 @@ pub struct ExactProjection {
     known: Vec<Vec2>,
     /// d / n0, the factor from Ĝ to G.
     gradient_scale: f64,
-    /// Upper triangles (columns ≥ the row) of the rows of ĜᵀĜ + ε K.
+    /// Rows of R by unknown (§4.5, the linear-residual stabilisation).
+    r_rows: BlockRows<(u32, f64)>,
+    /// Columns of R.
+    r_cols: Columns<f64>,
+    /// Upper triangles (columns ≥ the row) of the rows of A (ĜᵀĜ plus the stabilisation).
     rows: BlockRows<(u32, f64)>,
     /// Scratch: fill cursors of Ĝ's columns, then per row of ĜᵀĜ the
     /// entries of its lower triangle and their fill cursor.
@@ -286,6 +329,7 @@ impl ExactProjection {
             assembly: Assembly::default(),
             stabilisation,
             density_excess: DensityExcess::Particle,
+            stabilisation_operator: StabilisationOperator::Laplacian,
             gamma,
             relaxation,
             owner: Vec::new(),
@@ -296,8 +340,18 @@ impl ExactProjection {
             g_cols: Columns::default(),
             known: Vec::new(),
             gradient_scale: 0.0,
+            r_rows: BlockRows::default(),
+            r_cols: Columns::default(),
             rows: BlockRows::default(),
             lower: Vec::new(),
+        }
+    }
+
+    /// The same projection with the stabilisation operator `op` (§4.5).
+    pub fn with_stabilisation_operator(self, op: StabilisationOperator) -> Self {
+        Self {
+            stabilisation_operator: op,
+            ..self
         }
     }
 
@@ -431,36 +485,69 @@ impl ExactProjection {
             }
         }
         let m = asm.particle_of.len();
-        let cols = &mut self.g_cols;
-        // Counts, then offsets, then the entries by ascending row.
-        cols.ptr.clear();
-        cols.ptr.resize(m + 1, 0);
         for i in 0..self.g_rows.len() {
             for e in self.g_rows.row_mut(i) {
                 e.0 = asm.unknown_of[e.0 as usize];
-                cols.ptr[e.0 as usize + 1] += 1;
             }
         }
-        for u in 0..m {
-            cols.ptr[u + 1] += cols.ptr[u];
-        }
-        let nnz = cols.ptr[m];
-        room(&mut cols.entries, nnz);
-        cols.entries.resize(nnz, (0, 0, Vec2::zeros()));
-        cols.entries.truncate(nnz);
-        self.lower.clear();
-        self.lower.extend_from_slice(&cols.ptr[..m]);
-        for (i, row) in self.g_rows.iter().enumerate() {
-            for (k, &(u, g)) in row.iter().enumerate() {
-                let at = &mut self.lower[u as usize];
-                cols.entries[*at] = (i as u32, k as u32, g);
-                *at += 1;
+        self.g_cols.transpose_of(&self.g_rows, m, &mut self.lower);
+    }
+
+    /// Rows of R (§4.5, [`StabilisationOperator::LinearResidual`]), by
+    /// unknown: (R p)_u = p_u − Σ_v φ_uv p_v, φ the weights of the
+    /// weighted least-squares fit p ≈ a + b·(r − r_u) over the unknowns v
+    /// within r_e,lap (weights w_lap), evaluated at r_u (φ_uv = w_uv
+    /// [M⁻¹ (1, x_v)]_0). Where M is nearly singular (fewer than three
+    /// neighbours in general position) the fit is the weighted mean.
+    fn residual_rows(&mut self, inp: &PpeInput<'_>) {
+        let (pos, nb, ops) = (inp.pos, inp.neighbours, inp.ops);
+        let asm = &self.assembly;
+        let (unknown_of, particle_of) = (&asm.unknown_of, &asm.particle_of);
+        let m = particle_of.len();
+        let re = ops.lattice.re_lap;
+        self.r_rows.fill(m, |u, row| {
+            let k = particle_of[u] as usize;
+            // The neighbours that enter the fit: (unknown, offset / r_e, weight).
+            let fitted = || {
+                nb.of(k).iter().filter_map(move |&v| {
+                    let v = v as usize;
+                    let d = pos[v] - pos[k];
+                    let w = ops.weight_lap_sq(d.norm_squared());
+                    (v != k && unknown_of[v] != u32::MAX && w > 0.0)
+                        .then(|| (unknown_of[v], d / re, w))
+                })
+            };
+            let (mut moments, mut sum_w) = (Matrix3::<f64>::zeros(), 0.0);
+            for (_, x, w) in fitted() {
+                let e = Vector3::new(1.0, x.x, x.y);
+                moments += e * e.transpose() * w;
+                sum_w += w;
             }
-        }
+            if sum_w == 0.0 {
+                return;
+            }
+            // Offsets in units of r_e, so that a determinant this small
+            // against Σw³ is a fit along a line at best: the mean then.
+            let first_row = (moments.determinant() / sum_w.powi(3) > 1e-6)
+                .then(|| moments.try_inverse())
+                .flatten()
+                .map(|inv| inv.row(0).transpose());
+            row.push((u as u32, 1.0));
+            for (c, x, w) in fitted() {
+                let phi = match first_row {
+                    Some(f) => w * (f[0] + f[1] * x.x + f[2] * x.y),
+                    None => w / sum_w,
+                };
+                row.push((c, -phi));
+            }
+            merge_sorted(row, |a, b| *a += b);
+        });
+        self.r_cols.transpose_of(&self.r_rows, m, &mut self.lower);
     }
 
     /// A = ĜᵀĜ + ε K (§4.2, §4.5), K the graph Laplacian of the Laplacian
-    /// weights among the unknowns, scaled as ĜᵀĜ for smooth fields.
+    /// weights among the unknowns, scaled as ĜᵀĜ for smooth fields; or
+    /// ĜᵀĜ + ε s n0 RᵀR with the linear-residual stabilisation.
     ///
     /// Only the upper triangle (columns l ≥ u) is summed; the lower one is
     /// its mirror. Entry (u, l) sums g_iu·g_il over the rows i that use both
@@ -472,6 +559,12 @@ impl ExactProjection {
         let asm = &mut self.assembly;
         let m = asm.particle_of.len();
         let stab = self.stabilisation * 2.0 * ops.lattice.n0 / (DIM * ops.lattice.lambda);
+        // §4.5: ε s n0 RᵀR has about the diagonal of ε s K on the lattice.
+        let (stab, residual) = match self.stabilisation_operator {
+            StabilisationOperator::Laplacian => (stab, 0.0),
+            StabilisationOperator::LinearResidual => (0.0, stab * ops.lattice.n0),
+        };
+        let (r_rows, r_cols) = (&self.r_rows, &self.r_cols);
         let (unknown_of, particle_of) = (&asm.unknown_of, &asm.particle_of);
         // Row u of ĜᵀĜ from column u on: Σ over the rows i using u of g_iu · g_il.
         self.rows.fill(m, |u, row| {
@@ -494,6 +587,13 @@ impl ExactProjection {
                 for &(i, from, giu) in g_cols.col(u) {
                     for &(l, gil) in &g_rows.row(i as usize)[from as usize..] {
                         add(l, giu.dot(&gil));
+                    }
+                }
+                if residual > 0.0 {
+                    for &(w, from, rwu) in r_cols.col(u) {
+                        for &(l, rwl) in &r_rows.row(w as usize)[from as usize..] {
+                            add(l, residual * rwu * rwl);
+                        }
                     }
                 }
                 if stab > 0.0 {
@@ -639,6 +739,9 @@ impl PressureProjection for ExactProjection {
         self.moment_inverses(inp);
         self.gradient_rows(inp);
         self.gradient_columns(inp.pos.len());
+        if self.stabilisation_operator == StabilisationOperator::LinearResidual {
+            self.residual_rows(inp);
+        }
         self.normal_matrix(inp);
         self.source_term(inp);
         // No pinning: a group with a free surface or a wall has no null space

@@ -287,12 +287,14 @@ impl PpeSystem {
                 Projection::Exact {
                     stabilisation,
                     density_excess,
+                    stabilisation_operator,
                     ..
                 },
                 SourceTerm::Mixed { gamma },
             ) => PpeSystem::Exact(
                 ExactProjection::new(stabilisation, gamma, ppe.relaxation)
-                    .with_density_excess(density_excess),
+                    .with_density_excess(density_excess)
+                    .with_stabilisation_operator(stabilisation_operator),
             ),
             (Projection::Exact { .. }, SourceTerm::NumberDensity) => {
                 unreachable!(
