@@ -1,8 +1,8 @@
-//! `cargo run --release -p mps-verify [-- --quick] [--jobs N] [--reports DIR] [--resume]`:
+//! `cargo run --release -p mps-verify [-- --quick] [--jobs N] [--reports DIR] [--resume] [--pages P,Q] [--plan]`:
 //! runs the validation suite and writes the reports.
 
 use clap::Parser;
-use mps_verify::suite::{run_all, workspace_root, Profile, Suite};
+use mps_verify::suite::{plan_pages, run_pages, workspace_root, Page, Profile, Suite};
 use std::path::PathBuf;
 
 /// Runs the validation suite (docs/method.md §7–9) and writes Markdown pages and PNG plots.
@@ -28,6 +28,19 @@ struct Args {
     /// observed during their steps (still water) always run.
     #[arg(long)]
     resume: bool,
+    /// List the planned runs, longest first, with their estimated
+    /// particles, steps and particle-steps (`mps check`'s estimate), and
+    /// exit without running anything. Runs observed during their steps
+    /// run after these and are not listed.
+    #[arg(long)]
+    plan: bool,
+    /// Only these pages (file stems, comma-separated: solitary, runup,
+    /// still_water, convergence, speed_accuracy, stability, dam_break,
+    /// scheme), with the pages they read (convergence reads runup,
+    /// stability reads convergence). The index keeps the other pages'
+    /// sections as they were. Default: every page.
+    #[arg(long, value_delimiter = ',')]
+    pages: Vec<String>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -60,8 +73,51 @@ fn main() -> anyhow::Result<()> {
         jobs,
     );
     suite.resume = args.resume;
-    let h = run_all(&mut suite)?;
+    let pages = if args.pages.is_empty() {
+        Page::ALL.to_vec()
+    } else {
+        args.pages
+            .iter()
+            .map(|p| Page::parse(p))
+            .collect::<anyhow::Result<Vec<_>>>()?
+    };
+    if args.plan {
+        print!("{}", plan_table(&suite, &pages)?);
+        return Ok(());
+    }
+    let h = run_pages(&mut suite, &pages)?;
     println!("{}", h.render());
     println!("reports written to {}", reports.display());
     Ok(())
+}
+
+/// The `--plan` listing: one row per planned run, then the total.
+fn plan_table(suite: &Suite, pages: &[Page]) -> anyhow::Result<String> {
+    let pages = Page::with_prerequisites(pages);
+    let runs = suite.planned(&plan_pages(&suite.profile, &pages)?)?;
+    let mut s = format!(
+        "# profile {}: {} planned runs, longest first (sizes estimated from each scene; steps are end time over the largest Δt, a lower bound)\n",
+        suite.profile.name,
+        runs.len()
+    );
+    s.push_str("label\tparticles\tsteps\tparticle_steps\n");
+    let mut total = 0.0;
+    for (label, size) in &runs {
+        match size {
+            Some(e) => {
+                total += e.particle_steps();
+                s.push_str(&format!(
+                    "{label}\t{:.0}\t{:.0}\t{:.3e}\n",
+                    e.particles(),
+                    e.steps,
+                    e.particle_steps()
+                ));
+            }
+            None => s.push_str(&format!(
+                "{label}\t-\t-\t- (the scene does not load: refused when it runs)\n"
+            )),
+        }
+    }
+    s.push_str(&format!("# total {total:.3e} particle-steps\n"));
+    Ok(s)
 }

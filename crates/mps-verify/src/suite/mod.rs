@@ -17,7 +17,7 @@ pub mod tradeoff;
 
 use anyhow::Context as _;
 use mps_cases::run::{run, RunError, RunOptions, RunOutput, StepObserver, Summary};
-use mps_cases::scene::available_memory;
+use mps_cases::scene::{available_memory, SizeEstimate};
 use mps_cases::stored::{self, StoredRun};
 use mps_cases::study;
 use mps_cases::Scene;
@@ -225,6 +225,24 @@ impl RunSpec {
     }
 }
 
+/// A run [`Suite::prefetch`] has still to do: its spec, its settings
+/// (name first) and its estimated size (None: the scene does not load).
+struct Todo<'a> {
+    spec: &'a RunSpec,
+    all: Vec<String>,
+    size: Option<SizeEstimate>,
+}
+
+/// A planned label whose physics another planned run has: (label,
+/// settings, the label that runs it).
+type Shared = (String, Vec<String>, String);
+
+impl Todo<'_> {
+    fn particle_steps(&self) -> f64 {
+        self.size.map_or(0.0, |e| e.particle_steps())
+    }
+}
+
 /// One scene run: what it recorded, and how it stopped if it did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
@@ -319,21 +337,16 @@ impl Suite {
         self.run(&spec.label, spec.base, &spec.overrides)
     }
 
-    /// Executes every run of `specs` not yet done, up to [`Suite::jobs`]
-    /// at once (fewer if the largest would not fit in the memory available
-    /// together), through the study executor [`study::execute`], each on
-    /// its own thread pool; each outcome goes to the cache, where the
-    /// pages' [`run`](Self::run) finds it (docs/method.md §7). The results
-    /// are bit for bit those of the runs one after another. Prints one
-    /// line per finished run.
-    pub fn prefetch(&mut self, specs: &[RunSpec]) -> anyhow::Result<()> {
-        let mut todo: Vec<(&RunSpec, Vec<String>, f64, f64)> = Vec::new();
+    /// The runs of `specs` still to do, longest first (by estimated
+    /// particle-steps), and the labels that share one of them.
+    fn schedule<'a>(&self, specs: &'a [RunSpec]) -> anyhow::Result<(Vec<Todo<'a>>, Vec<Shared>)> {
+        let mut todo: Vec<Todo<'a>> = Vec::new();
         // The physics of each run to do ([`physics_hash`]), and the runs
         // whose physics one of them already has: (label, settings, the
         // label that runs it). Two pages that plan the same run under two
         // labels share it.
         let mut physics: Vec<Option<String>> = Vec::new();
-        let mut shared: Vec<(String, Vec<String>, String)> = Vec::new();
+        let mut shared: Vec<Shared> = Vec::new();
         for spec in specs {
             let all = settings(&spec.label, &spec.overrides);
             // A run planned twice (or done already) runs once, if it is
@@ -342,7 +355,11 @@ impl Suite {
                 .cache
                 .get(&spec.label)
                 .map(|c| &c.0)
-                .or_else(|| todo.iter().find(|t| t.0.label == spec.label).map(|t| &t.1))
+                .or_else(|| {
+                    todo.iter()
+                        .find(|t| t.spec.label == spec.label)
+                        .map(|t| &t.all)
+                })
                 .or_else(|| shared.iter().find(|t| t.0 == spec.label).map(|t| &t.1));
             if let Some(ov) = earlier {
                 anyhow::ensure!(
@@ -359,20 +376,47 @@ impl Suite {
                 .as_ref()
                 .and_then(|key| physics.iter().position(|p| p.as_ref() == Some(key)));
             if let Some(k) = runs_it {
-                shared.push((spec.label.clone(), all, todo[k].0.label.clone()));
+                shared.push((spec.label.clone(), all, todo[k].spec.label.clone()));
                 continue;
             }
-            let size = scene
-                .map(|s| s.size_estimate())
-                .map_or((0.0, 0.0), |e| (e.particle_steps(), e.bytes));
-            todo.push((spec, all, size.0, size.1));
+            let size = scene.map(|s| s.size_estimate());
+            todo.push(Todo { spec, all, size });
             physics.push(key);
         }
         // The longest first, so that the last to finish are short.
-        todo.sort_by(|a, b| b.2.total_cmp(&a.2));
+        todo.sort_by(|a, b| b.particle_steps().total_cmp(&a.particle_steps()));
+        Ok((todo, shared))
+    }
+
+    /// The runs [`prefetch`](Self::prefetch) would execute for `specs`,
+    /// in its order (longest first), each with its size estimated from
+    /// its scene (`mps check`'s estimate; None for a scene that does not
+    /// load, which is refused when it runs). Runs nothing.
+    pub fn planned(
+        &self,
+        specs: &[RunSpec],
+    ) -> anyhow::Result<Vec<(String, Option<SizeEstimate>)>> {
+        let (todo, _) = self.schedule(specs)?;
+        Ok(todo
+            .into_iter()
+            .map(|t| (t.spec.label.clone(), t.size))
+            .collect())
+    }
+
+    /// Executes every run of `specs` not yet done, up to [`Suite::jobs`]
+    /// at once (fewer if the largest would not fit in the memory available
+    /// together), through the study executor [`study::execute`], each on
+    /// its own thread pool; each outcome goes to the cache, where the
+    /// pages' [`run`](Self::run) finds it (docs/method.md §7). The results
+    /// are bit for bit those of the runs one after another. Prints one
+    /// line per finished run.
+    pub fn prefetch(&mut self, specs: &[RunSpec]) -> anyhow::Result<()> {
+        let (todo, shared) = self.schedule(specs)?;
         let jobs = jobs_that_fit(
             self.jobs,
-            todo.iter().map(|t| t.3).collect(),
+            todo.iter()
+                .map(|t| t.size.map_or(0.0, |e| e.bytes))
+                .collect(),
             available_memory(),
         );
         let threads = study::threads_per_job(jobs);
@@ -388,7 +432,7 @@ impl Suite {
             n,
             jobs,
             |k| {
-                let (spec, all, ..) = &todo[k];
+                let Todo { spec, all, .. } = &todo[k];
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
@@ -402,7 +446,7 @@ impl Suite {
                     "[{name}] {} ({:.1} s; {finished}/{n} planned)",
                     o.label, o.wall_s
                 ));
-                cache.insert(o.label.clone(), (todo[k].1.clone(), o));
+                cache.insert(o.label.clone(), (todo[k].all.clone(), o));
                 anyhow::Ok(())
             },
         )?;
@@ -624,45 +668,229 @@ impl Headlines {
 /// Every run the pages declare up front, in page order: all but those
 /// read during the run by an observer (still water, the pressure
 /// snapshots), which the pages run themselves, one after another.
+/// A page of the report, named on the command line (`--pages`) by its
+/// file's stem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Page {
+    /// `solitary.md`: the channel and the long channel.
+    Solitary,
+    /// `runup.md`: run-up on a wall, both tanks, the round-off ensembles.
+    Runup,
+    /// `still_water.md`.
+    StillWater,
+    /// `convergence.md` (needs the run-up page's long-tank ensemble).
+    Convergence,
+    /// `speed_accuracy.md`.
+    SpeedAccuracy,
+    /// `stability.md` (needs the convergence study's finest channel run).
+    Stability,
+    /// `dam_break.md`.
+    DamBreak,
+    /// `scheme.md`.
+    Scheme,
+}
+
+impl Page {
+    /// Every page, in the index's order.
+    pub const ALL: [Page; 8] = [
+        Page::Solitary,
+        Page::Runup,
+        Page::StillWater,
+        Page::Convergence,
+        Page::SpeedAccuracy,
+        Page::Stability,
+        Page::DamBreak,
+        Page::Scheme,
+    ];
+
+    /// The page's name: its file's stem.
+    pub fn name(self) -> &'static str {
+        match self {
+            Page::Solitary => "solitary",
+            Page::Runup => "runup",
+            Page::StillWater => "still_water",
+            Page::Convergence => "convergence",
+            Page::SpeedAccuracy => "speed_accuracy",
+            Page::Stability => "stability",
+            Page::DamBreak => "dam_break",
+            Page::Scheme => "scheme",
+        }
+    }
+
+    /// The page named `name`, or an error listing the names.
+    pub fn parse(name: &str) -> anyhow::Result<Page> {
+        Page::ALL
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<_> = Page::ALL.iter().map(|p| p.name()).collect();
+                anyhow::anyhow!("no page `{name}`: the pages are {}", names.join(", "))
+            })
+    }
+
+    /// The page whose result this one reads.
+    fn prerequisite(self) -> Option<Page> {
+        match self {
+            Page::Convergence => Some(Page::Runup),
+            Page::Stability => Some(Page::Convergence),
+            _ => None,
+        }
+    }
+
+    /// `pages` with the pages they read, in the index's order.
+    pub fn with_prerequisites(pages: &[Page]) -> Vec<Page> {
+        let mut want: Vec<Page> = pages.to_vec();
+        let mut k = 0;
+        while k < want.len() {
+            if let Some(q) = want[k].prerequisite() {
+                if !want.contains(&q) {
+                    want.push(q);
+                }
+            }
+            k += 1;
+        }
+        Page::ALL.into_iter().filter(|p| want.contains(p)).collect()
+    }
+}
+
+/// Every run the suite plans up front (the pages' `plan`s).
 pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
-    let mut specs = solitary::plan(p);
-    specs.extend(runup::plan(p)?);
-    specs.extend(convergence::plan(p)?);
-    specs.extend(tradeoff::plan(p)?);
-    specs.extend(stability::plan(p)?);
-    specs.extend(dam_break::plan(p));
-    specs.extend(scheme::plan(p)?);
+    plan_pages(p, &Page::ALL)
+}
+
+/// The runs `pages` plan up front (without their prerequisites: see
+/// [`Page::with_prerequisites`]).
+pub fn plan_pages(p: &Profile, pages: &[Page]) -> anyhow::Result<Vec<RunSpec>> {
+    let mut specs = Vec::new();
+    for page in pages {
+        match page {
+            Page::Solitary => specs.extend(solitary::plan(p)),
+            Page::Runup => specs.extend(runup::plan(p)?),
+            // Its runs are observed during their steps, so not planned.
+            Page::StillWater => {}
+            Page::Convergence => specs.extend(convergence::plan(p)?),
+            Page::SpeedAccuracy => specs.extend(tradeoff::plan(p)?),
+            Page::Stability => specs.extend(stability::plan(p)?),
+            Page::DamBreak => specs.extend(dam_break::plan(p)),
+            Page::Scheme => specs.extend(scheme::plan(p)?),
+        }
+    }
     Ok(specs)
 }
 
-/// Runs every case and writes `index.md`: first the planned runs, up to
-/// [`Suite::jobs`] at once ([`Suite::prefetch`]), then the pages.
+/// Runs every case and writes every page and `index.md`: first the
+/// planned runs, up to [`Suite::jobs`] at once ([`Suite::prefetch`]), then
+/// the pages.
 pub fn run_all(suite: &mut Suite) -> anyhow::Result<Headlines> {
+    run_pages(suite, &Page::ALL)
+}
+
+/// Runs the cases of `pages` and of the pages they read
+/// ([`Page::with_prerequisites`]), writes those pages, and rewrites
+/// `index.md` with their sections; the sections of the other pages are
+/// kept from the index as it was (each page names the solver build that
+/// wrote it).
+pub fn run_pages(suite: &mut Suite, pages: &[Page]) -> anyhow::Result<Headlines> {
     std::fs::create_dir_all(&suite.reports)?;
+    let pages = Page::with_prerequisites(pages);
+    let has = |p: Page| pages.contains(&p);
     let mut h = Headlines::default();
     let t0 = Instant::now();
-    suite.prefetch(&plan(&suite.profile)?)?;
-    let sol = solitary::compute(suite)?;
-    let sol = solitary::render(&sol, suite, &mut h)?;
-    let runup = runup::compute(suite)?;
-    let ru = runup::render(&runup, suite, &mut h)?;
-    let st = still::compute(suite)?;
-    let st = still::render(&st, suite, &mut h)?;
-    // The convergence page compares grid differences with the run-up page's round-off spread.
-    let conv = convergence::compute(suite, &runup)?;
-    let cv = convergence::render(&conv, suite, &mut h)?;
-    let tr = tradeoff::compute(suite)?;
-    let tr = tradeoff::render(&tr, suite, &mut h)?;
-    // The stability matrix reports the convergence study's finest channel run.
-    let sb = stability::compute(suite, &conv.finest_channel)?;
-    let sb = stability::render(&sb, suite, &mut h)?;
-    let db = dam_break::compute(suite)?;
-    let db = dam_break::render(&db, suite, &mut h)?;
-    let sc = scheme::compute(suite)?;
-    let sc = scheme::render(&sc, suite, &mut h)?;
-    let pages = [sol, ru, st, cv, tr, sb, db, sc];
-    write_index(suite, &h, &pages, t0.elapsed().as_secs_f64())?;
+    suite.prefetch(&plan_pages(&suite.profile, &pages)?)?;
+    let mut written = Vec::new();
+    if has(Page::Solitary) {
+        let r = solitary::compute(suite)?;
+        written.push(solitary::render(&r, suite, &mut h)?);
+    }
+    let runup = if has(Page::Runup) {
+        let r = runup::compute(suite)?;
+        written.push(runup::render(&r, suite, &mut h)?);
+        Some(r)
+    } else {
+        None
+    };
+    if has(Page::StillWater) {
+        let r = still::compute(suite)?;
+        written.push(still::render(&r, suite, &mut h)?);
+    }
+    let conv = if has(Page::Convergence) {
+        // The convergence page compares grid differences with the run-up page's round-off spread.
+        let runup = runup
+            .as_ref()
+            .context("the convergence page reads the run-up page")?;
+        let r = convergence::compute(suite, runup)?;
+        written.push(convergence::render(&r, suite, &mut h)?);
+        Some(r)
+    } else {
+        None
+    };
+    if has(Page::SpeedAccuracy) {
+        let r = tradeoff::compute(suite)?;
+        written.push(tradeoff::render(&r, suite, &mut h)?);
+    }
+    if has(Page::Stability) {
+        // The stability matrix reports the convergence study's finest channel run.
+        let conv = conv
+            .as_ref()
+            .context("the stability page reads the convergence page")?;
+        let r = stability::compute(suite, &conv.finest_channel)?;
+        written.push(stability::render(&r, suite, &mut h)?);
+    }
+    if has(Page::DamBreak) {
+        let r = dam_break::compute(suite)?;
+        written.push(dam_break::render(&r, suite, &mut h)?);
+    }
+    if has(Page::Scheme) {
+        let r = scheme::compute(suite)?;
+        written.push(scheme::render(&r, suite, &mut h)?);
+    }
+    for page in &written {
+        stamp_build(&suite.page(page.file), suite.profile.name)?;
+    }
+    write_index(
+        suite,
+        &written,
+        t0.elapsed().as_secs_f64(),
+        pages.len() < Page::ALL.len(),
+    )?;
     Ok(h)
+}
+
+/// Ends a written page with the build and profile that wrote it, so that a
+/// page kept from an earlier invocation (`--pages`) says where it is from.
+fn stamp_build(page: &Path, profile: &str) -> anyhow::Result<()> {
+    let mut text =
+        std::fs::read_to_string(page).with_context(|| format!("reading {}", page.display()))?;
+    if !text.ends_with('\n') {
+        text.push('\n');
+    }
+    text.push_str(&format!(
+        "\n---\n\nWritten by the validation suite, profile `{profile}`, with the solver sources `{}` (mps_cases::stored::SOURCE_FINGERPRINT: pages with the same fingerprint come from the same solver).\n",
+        stored::SOURCE_FINGERPRINT
+    ));
+    std::fs::write(page, text).with_context(|| format!("writing {}", page.display()))
+}
+
+/// The sections of an index (`## [title](file)` up to the next `## `), by
+/// file; other sections are left out.
+fn index_sections(index: &str) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    let mut current: Option<(String, String)> = None;
+    for line in index.split_inclusive('\n') {
+        if line.starts_with("## ") {
+            out.extend(current.take());
+            let file = line
+                .strip_prefix("## [")
+                .and_then(|l| l.split_once("](").map(|(_, rest)| rest))
+                .and_then(|rest| rest.split_once(')').map(|(f, _)| f.to_string()));
+            current = file.map(|f| (f, String::new()));
+        }
+        if let Some((_, text)) = current.as_mut() {
+            text.push_str(line);
+        }
+    }
+    out.extend(current);
+    out
 }
 
 /// What a case page contributes to the index.
@@ -675,11 +903,13 @@ pub struct PageSummary {
     pub lines: Vec<String>,
 }
 
+/// Writes `index.md`: the sections of `pages`, and with `partial` those of
+/// the other pages kept from the index as it was.
 fn write_index(
     suite: &Suite,
-    _h: &Headlines,
     pages: &[PageSummary],
     wall_s: f64,
+    partial: bool,
 ) -> anyhow::Result<()> {
     // A run shared by several labels (or read back by `--resume`) counts
     // once, with the wall time it took when it ran.
@@ -690,10 +920,29 @@ fn write_index(
     let run_s: f64 = dirs.values().sum();
     let mut s = String::new();
     s.push_str("# MPS solver: validation report\n\n");
+    let names: Vec<_> = pages
+        .iter()
+        .map(|p| p.file.trim_end_matches(".md"))
+        .collect();
+    let (selection, recomputed) = if partial {
+        (
+            format!(" --pages {}", names.join(",")),
+            format!(
+                "The sections of its pages ({}) are recomputed by that command; the other sections are kept from the index as it was, \
+                 and each page ends with the solver build that wrote it",
+                names.join(", ")
+            ),
+        )
+    } else {
+        (
+            String::new(),
+            "Every number below is recomputed by that command".to_string(),
+        )
+    };
     s.push_str(&format!(
-        "Generated by `cargo run --release -p mps-verify --{} --jobs {}` (profile `{}`: {} runs taking {:.0} s of wall time on this machine \
+        "Generated by `cargo run --release -p mps-verify --{}{selection} --jobs {}` (profile `{}`: {} runs taking {:.0} s of wall time on this machine \
          summed over the runs, up to {} at a time; this invocation {:.0} s{}; the numbers do not depend on it). \
-         Every number below is recomputed by that command; the method is docs/method.md §1–6, the benchmarks, probes and metrics §7–9.\n\n",
+         {recomputed}; the method is docs/method.md §1–6, the benchmarks, probes and metrics §7–9.\n\n",
         if suite.profile.name == "quick" { " --quick" } else { "" },
         suite.jobs,
         suite.profile.name,
@@ -703,12 +952,22 @@ fn write_index(
         wall_s,
         if suite.resume { ", reading back with `--resume` the runs an earlier one had finished" } else { "" },
     ));
-    for p in pages {
-        s.push_str(&format!("## [{}]({})\n\n", p.title, p.file));
-        for l in &p.lines {
-            s.push_str(&format!("- {l}\n"));
+    let kept = if partial {
+        index_sections(&std::fs::read_to_string(suite.page("index.md")).unwrap_or_default())
+    } else {
+        Vec::new()
+    };
+    for page in Page::ALL {
+        let file = format!("{}.md", page.name());
+        if let Some(p) = pages.iter().find(|p| p.file == file) {
+            s.push_str(&format!("## [{}]({})\n\n", p.title, p.file));
+            for l in &p.lines {
+                s.push_str(&format!("- {l}\n"));
+            }
+            s.push('\n');
+        } else if let Some((_, text)) = kept.iter().find(|(f, _)| *f == file) {
+            s.push_str(text);
         }
-        s.push('\n');
     }
     s.push_str(
         "## Tuned coefficients, in plain words\n\n\
@@ -953,6 +1212,109 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn pages_are_named_by_their_files_and_bring_the_pages_they_read() {
+        for page in Page::ALL {
+            assert_eq!(Page::parse(page.name()).unwrap(), page);
+        }
+        let err = Page::parse("runups").unwrap_err().to_string();
+        assert!(
+            err.contains("no page `runups`") && err.contains("dam_break"),
+            "{err}"
+        );
+        assert_eq!(
+            Page::with_prerequisites(&[Page::Stability, Page::DamBreak]),
+            [
+                Page::Runup,
+                Page::Convergence,
+                Page::Stability,
+                Page::DamBreak
+            ]
+        );
+        assert_eq!(Page::with_prerequisites(&[Page::Scheme]), [Page::Scheme]);
+        // Every page together plans what the whole suite plans.
+        let p = Profile::quick();
+        assert_eq!(plan_pages(&p, &Page::ALL).unwrap(), plan(&p).unwrap());
+        assert!(plan_pages(&p, &[Page::DamBreak]).unwrap().len() < plan(&p).unwrap().len());
+    }
+
+    #[test]
+    fn the_plan_lists_each_run_once_longest_first_with_its_scene_estimate() {
+        let suite = scratch_suite("planned", 1);
+        let specs = plan(&suite.profile).unwrap();
+        let runs = suite.planned(&specs).unwrap();
+        assert!(runs.len() > 10 && runs.len() <= specs.len());
+        let sizes: Vec<f64> = runs
+            .iter()
+            .map(|(label, e)| {
+                e.unwrap_or_else(|| panic!("`{label}` does not load"))
+                    .particle_steps()
+            })
+            .collect();
+        assert!(sizes.windows(2).all(|w| w[0] >= w[1]), "{sizes:?}");
+        // The first is the scene's own estimate.
+        let (label, _) = &runs[0];
+        let spec = specs.iter().find(|s| &s.label == label).unwrap();
+        let scene =
+            Scene::from_toml_str_with(spec.base, &settings(label, &spec.overrides), None).unwrap();
+        assert_eq!(scene.size_estimate().particle_steps(), sizes[0]);
+        // Nothing ran.
+        assert!(suite.cache.is_empty() && !suite.work.exists());
+    }
+
+    #[test]
+    fn a_partial_index_rewrites_its_pages_sections_and_keeps_the_others() {
+        let suite = scratch_suite("partial-index", 1);
+        let old = "# MPS solver: validation report\n\nGenerated by an earlier run.\n\n\
+                   ## [Solitary wave](solitary.md)\n\n- old solitary line\n\n\
+                   ## [Run-up](runup.md)\n\n- old run-up line\n\n\
+                   ## Tuned coefficients, in plain words\n\n- old coefficients\n";
+        crate::report::write_page(&suite.page("index.md"), old).unwrap();
+        let runup = PageSummary {
+            file: "runup.md",
+            title: "Run-up",
+            lines: vec!["new run-up line".into()],
+        };
+        write_index(&suite, &[runup], 1.0, true).unwrap();
+        let new = std::fs::read_to_string(suite.page("index.md")).unwrap();
+        assert!(new.contains("--pages runup"), "{new}");
+        assert!(
+            new.contains("## [Solitary wave](solitary.md)\n\n- old solitary line\n\n"),
+            "{new}"
+        );
+        assert!(
+            new.contains("- new run-up line") && !new.contains("old run-up line"),
+            "{new}"
+        );
+        // The sections stay in the index's order, and the coefficients are written once, anew.
+        assert!(new.find("solitary.md").unwrap() < new.find("runup.md").unwrap());
+        assert_eq!(new.matches("## Tuned coefficients").count(), 1);
+        assert!(!new.contains("old coefficients"));
+        // A whole suite's index keeps nothing.
+        let solitary = PageSummary {
+            file: "solitary.md",
+            title: "Solitary wave",
+            lines: vec!["new solitary line".into()],
+        };
+        write_index(&suite, &[solitary], 1.0, false).unwrap();
+        let whole = std::fs::read_to_string(suite.page("index.md")).unwrap();
+        assert!(
+            !whole.contains("run-up line") && !whole.contains("--pages"),
+            "{whole}"
+        );
+    }
+
+    #[test]
+    fn a_written_page_ends_with_the_build_that_wrote_it() {
+        let suite = scratch_suite("stamp", 1);
+        let page = suite.page("x.md");
+        crate::report::write_page(&page, "# X\n\nbody").unwrap();
+        stamp_build(&page, "quick").unwrap();
+        let text = std::fs::read_to_string(&page).unwrap();
+        assert!(text.starts_with("# X\n\nbody\n\n---\n"), "{text}");
+        assert!(text.contains(stored::SOURCE_FINGERPRINT) && text.contains("profile `quick`"));
     }
 
     #[test]
