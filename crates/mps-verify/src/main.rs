@@ -93,8 +93,7 @@ fn main() -> anyhow::Result<()> {
 
 /// The `--plan` listing: one row per planned run, then the total.
 fn plan_table(suite: &Suite, pages: &[Page]) -> anyhow::Result<String> {
-    let pages = Page::with_prerequisites(pages);
-    let runs = suite.planned(&plan_pages(&suite.profile, &pages)?)?;
+    let runs = suite.planned(&plan_pages(&suite.profile, pages)?)?;
     let mut s = format!(
         "# profile {}: {} planned runs, longest first (sizes estimated from each scene; steps are end time over the largest Δt, a lower bound)\n",
         suite.profile.name,

@@ -17,7 +17,7 @@ use super::block_rows::BlockRows;
 use super::{Assembly, PpeInput, PressureProjection};
 use crate::config::ppe::{DensityExcess, StabilisationOperator};
 use crate::kernel::Kernel;
-use crate::linsolve::{room, set_len_for_overwrite, CsrMatrix};
+use crate::linsolve::{set_len_for_overwrite, CsrMatrix};
 use crate::neighbours::{par_fill_rows, NeighbourList};
 use crate::operators::{moment_correction, Operators, DIM};
 use crate::particles::{Kind, Particles};
@@ -70,10 +70,7 @@ impl<T: Copy + Default + Send + Sync> Columns<T> {
         for u in 0..m {
             self.ptr[u + 1] += self.ptr[u];
         }
-        let nnz = self.ptr[m];
-        room(&mut self.entries, nnz);
-        self.entries.resize(nnz, (0, 0, T::default()));
-        self.entries.truncate(nnz);
+        set_len_for_overwrite(&mut self.entries, self.ptr[m], (0, 0, T::default()));
         cursor.clear();
         cursor.extend_from_slice(&self.ptr[..m]);
         for (i, row) in rows.iter().enumerate() {

@@ -758,11 +758,11 @@ pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
     plan_pages(p, &Page::ALL)
 }
 
-/// The runs `pages` plan up front (without their prerequisites: see
-/// [`Page::with_prerequisites`]).
+/// The runs `pages` and the pages they read ([`Page::with_prerequisites`])
+/// plan up front.
 pub fn plan_pages(p: &Profile, pages: &[Page]) -> anyhow::Result<Vec<RunSpec>> {
     let mut specs = Vec::new();
-    for page in pages {
+    for page in Page::with_prerequisites(pages) {
         match page {
             Page::Solitary => specs.extend(solitary::plan(p)),
             Page::Runup => specs.extend(runup::plan(p)?),
