@@ -195,8 +195,9 @@ pub enum SolitaryVelocity {
     /// The paper's u = (η / h) sqrt(g h); larger than the mass-consistent
     /// value by sqrt(1 + H/h) at the crest.
     Paper,
-    /// u = c η / (h + η), c = sqrt(g (h + H)): mass conservation in the frame
-    /// moving with the crest; v = 0.
+    /// u = c η / (h + η), c the profile's celerity (sqrt(g (h + H)) for the
+    /// sech² profiles): mass conservation in the frame moving with the
+    /// crest; v = 0.
     MassConsistent,
     /// The mass-consistent u with v = −y ∂u/∂x: divergence-free, and tangent
     /// to the surface in the frame moving with the crest (Serre's field).
@@ -216,6 +217,11 @@ pub enum SolitaryProfile {
     /// higher-order theories' width at large H/h. The default.
     #[default]
     Serre,
+    /// The third-order solitary wave of Euler's equations (Grimshaw 1971,
+    /// Fenton 1972): sech² with the corrections in ε² s² t², ε³ s² t² and
+    /// ε³ s⁴ t², and its celerity; it holds some 9 % less water than Serre's
+    /// wave of the same height at H/h = 0.4 (method §6).
+    ThirdOrder,
 }
 
 /// Resolution, method choices and run length.

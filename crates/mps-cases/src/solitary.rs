@@ -31,37 +31,98 @@ impl SolitaryWave {
     }
 
     /// Length scale k of the sech² profile, m: sqrt(4 h³ / (3 H)) to first
-    /// order, sqrt(4 h² (h + H) / (3 H)) for Serre's wave (method §6).
+    /// order, sqrt(4 h² (h + H) / (3 H)) for Serre's wave, and 1/α of the
+    /// third-order wave, α h = sqrt(3ε/4) (1 − 5ε/8 + 71ε²/128) (method §6).
     pub fn length_scale(&self) -> f64 {
         let h = self.depth;
         let top = match self.profile {
             SolitaryProfile::FirstOrder => h,
             SolitaryProfile::Serre => h + self.height,
+            SolitaryProfile::ThirdOrder => {
+                let e = self.height / h;
+                let alpha_h = (0.75 * e).sqrt() * (1.0 - 0.625 * e + 71.0 / 128.0 * e * e);
+                return h / alpha_h;
+            }
         };
         (4.0 * h * h * top / (3.0 * self.height)).sqrt()
     }
 
-    /// Slope dη/dx = −2 η tanh((x − x0) / k) / k.
+    /// Slope dη/dx, m/m: −2 η tanh((x − x0) / k) / k for a sech² profile.
     pub fn slope(&self, x: f64) -> f64 {
         let k = self.length_scale();
-        -2.0 * self.eta(x) * ((x - self.crest_x) / k).tanh() / k
+        let t = ((x - self.crest_x) / k).tanh();
+        match self.profile {
+            SolitaryProfile::FirstOrder | SolitaryProfile::Serre => -2.0 * self.eta(x) * t / k,
+            SolitaryProfile::ThirdOrder => {
+                // d/dξ of s², s²t², s⁴t² with ds/dξ = −s t, dt/dξ = s².
+                let s2 = 1.0 - t * t;
+                let (a2, a3, b3) = self.third_order_coefficients();
+                let e = self.height / self.depth;
+                self.depth / k
+                    * (-2.0 * e * s2 * t
+                        + (a2 + a3) * 2.0 * s2 * t * (s2 - t * t)
+                        + b3 * 2.0 * s2 * s2 * t * (s2 - 2.0 * t * t))
+            }
+        }
     }
 
-    /// Elevation η(x) = H / cosh²((x − x0) / k) above still water, m.
+    /// The third-order profile's coefficients of s² t² at ε² and ε³ and of
+    /// s⁴ t² at ε³: η/h = ε s² + (a2 + a3) s² t² + b3 s⁴ t².
+    fn third_order_coefficients(&self) -> (f64, f64, f64) {
+        let e = self.height / self.depth;
+        (-0.75 * e * e, 0.625 * e * e * e, -101.0 / 80.0 * e * e * e)
+    }
+
+    /// Elevation η(x) above still water, m: H / cosh²((x − x0) / k) for a
+    /// sech² profile; the third-order wave adds its corrections (method §6).
     pub fn eta(&self, x: f64) -> f64 {
         let c = ((x - self.crest_x) / self.length_scale()).cosh();
-        self.height / (c * c)
+        match self.profile {
+            SolitaryProfile::FirstOrder | SolitaryProfile::Serre => self.height / (c * c),
+            SolitaryProfile::ThirdOrder => {
+                let s2 = 1.0 / (c * c);
+                let t2 = 1.0 - s2;
+                let (a2, a3, b3) = self.third_order_coefficients();
+                self.height * s2 + self.depth * ((a2 + a3) * s2 * t2 + b3 * s2 * s2 * t2)
+            }
+        }
     }
 
     /// Distance from the crest at which η falls to `fraction` of H, m:
-    /// k acosh(1 / sqrt(fraction)) (acosh(10) k for 1 %, docs/method.md §7.5).
+    /// k acosh(1 / sqrt(fraction)) for a sech² profile (acosh(10) k for 1 %,
+    /// docs/method.md §7.5); bisection on η for the third-order one.
     pub fn tail_distance(&self, fraction: f64) -> f64 {
-        self.length_scale() * (1.0 / fraction.sqrt()).acosh()
+        let k = self.length_scale();
+        let sech2 = k * (1.0 / fraction.sqrt()).acosh();
+        if self.profile != SolitaryProfile::ThirdOrder {
+            return sech2;
+        }
+        // η is monotone in |x − x0| and below the sech² of height H there.
+        let (mut lo, mut hi) = (0.0, sech2);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if self.eta(self.crest_x + mid) > fraction * self.height {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi
     }
 
-    /// Long-wave celerity c = sqrt(g (h + H)), m/s, for gravity `g` (m/s²).
+    /// Celerity, m/s, for gravity `g` (m/s²): the long-wave c = sqrt(g (h + H))
+    /// of the sech² profiles, the third-order c / sqrt(g h) = 1 + ε/2 −
+    /// 3ε²/20 + 3ε³/56 of the third-order wave.
     pub fn celerity(&self, g: f64) -> f64 {
-        (g * (self.depth + self.height)).sqrt()
+        match self.profile {
+            SolitaryProfile::FirstOrder | SolitaryProfile::Serre => {
+                (g * (self.depth + self.height)).sqrt()
+            }
+            SolitaryProfile::ThirdOrder => {
+                let e = self.height / self.depth;
+                (g * self.depth).sqrt() * (1.0 + 0.5 * e - 0.15 * e * e + 3.0 / 56.0 * e * e * e)
+            }
+        }
     }
 
     /// The paper's horizontal velocity u = (η / h) sqrt(g h), m/s.
@@ -136,17 +197,72 @@ mod tests {
         assert!((WAVE.celerity(g) - (g * 0.7).sqrt()).abs() < 1e-15);
     }
 
+    const PROFILES: [SolitaryProfile; 3] = [
+        SolitaryProfile::FirstOrder,
+        SolitaryProfile::Serre,
+        SolitaryProfile::ThirdOrder,
+    ];
+
     #[test]
     fn the_slope_is_the_derivative_of_eta() {
-        for x in [0.5, 1.7, 2.0, 2.4, 3.9] {
-            let d = 1e-6;
-            let fd = (WAVE.eta(x + d) - WAVE.eta(x - d)) / (2.0 * d);
-            assert!(
-                (WAVE.slope(x) - fd).abs() < 1e-8,
-                "{x}: {} {fd}",
-                WAVE.slope(x)
-            );
+        for profile in PROFILES {
+            let wave = SolitaryWave { profile, ..WAVE };
+            for x in [0.5, 1.7, 2.0, 2.4, 3.9] {
+                let d = 1e-6;
+                let fd = (wave.eta(x + d) - wave.eta(x - d)) / (2.0 * d);
+                assert!(
+                    (wave.slope(x) - fd).abs() < 1e-8,
+                    "{profile:?} {x}: {} {fd}",
+                    wave.slope(x)
+                );
+            }
         }
+    }
+
+    #[test]
+    fn every_profile_peaks_at_h_on_the_crest_and_its_tail_distance_is_where_eta_is_that_fraction() {
+        for profile in PROFILES {
+            let wave = SolitaryWave { profile, ..WAVE };
+            assert!((wave.eta(2.0) - 0.2).abs() < 1e-15, "{profile:?}");
+            for fraction in [0.5, 0.01] {
+                let d = wave.tail_distance(fraction);
+                for x in [2.0 + d, 2.0 - d] {
+                    let rel = wave.eta(x) / (fraction * 0.2) - 1.0;
+                    assert!(rel.abs() < 1e-9, "{profile:?} {fraction}: {rel}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_third_order_wave_has_grimshaws_celerity_and_the_closed_form_volume() {
+        let wave = SolitaryWave {
+            profile: SolitaryProfile::ThirdOrder,
+            ..WAVE
+        };
+        let (g, h, e): (f64, f64, f64) = (9.81, 0.5, 0.4);
+        let c = (g * h).sqrt() * (1.0 + e / 2.0 - 3.0 / 20.0 * e * e + 3.0 / 56.0 * e * e * e);
+        assert!((wave.celerity(g) - c).abs() < 1e-14);
+        // ∫ s² dξ = 2, ∫ s² t² dξ = 2/3, ∫ s⁴ t² dξ = 4/15 over the line, so
+        // ∫ η dx = (h / α) (2ε − ε²/2 + ε³ (5/12 − 101/300)).
+        let closed = h
+            * wave.length_scale()
+            * (2.0 * e - 0.5 * e * e + e * e * e * (5.0 / 12.0 - 101.0 / 300.0));
+        let (a, b, n) = (2.0 - 40.0, 2.0 + 40.0, 400_000);
+        let dx = (b - a) / n as f64;
+        let sum: f64 = (0..n).map(|i| wave.eta(a + (i as f64 + 0.5) * dx)).sum();
+        assert!(
+            (sum * dx / closed - 1.0).abs() < 1e-9,
+            "{} {closed}",
+            sum * dx
+        );
+        // Serre's wave of the same height holds 2 H k: some 9 % more.
+        let serre = SolitaryWave {
+            profile: SolitaryProfile::Serre,
+            ..WAVE
+        };
+        let ratio = closed / (2.0 * 0.2 * serre.length_scale());
+        assert!((0.90..0.93).contains(&ratio), "{ratio}");
     }
 
     #[test]
@@ -165,7 +281,7 @@ mod tests {
     #[test]
     fn the_divergence_free_field_has_no_divergence_and_follows_the_surface() {
         let g = 9.81;
-        for profile in [SolitaryProfile::FirstOrder, SolitaryProfile::Serre] {
+        for profile in PROFILES {
             let wave = SolitaryWave { profile, ..WAVE };
             let field = |x, y| wave.velocity(SolitaryVelocity::DivergenceFree, g, x, y);
             let d = 1e-6;

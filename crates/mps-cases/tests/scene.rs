@@ -535,6 +535,36 @@ fn solitary_wave_velocities_follow_the_chosen_profile() {
 }
 
 #[test]
+fn the_third_order_start_is_eulers_wave_with_its_celerity() {
+    // docs/method.md §6, written out here from the formulas: H/h = 0.3.
+    let (h, big_h, g, x0): (f64, f64, f64, f64) = (0.4, 0.12, 9.81, 3.0);
+    let e = big_h / h;
+    let alpha = (0.75 * e).sqrt() * (1.0 - 0.625 * e + 71.0 / 128.0 * e * e) / h;
+    let c = (g * h).sqrt() * (1.0 + e / 2.0 - 0.15 * e * e + 3.0 / 56.0 * e.powi(3));
+    let eta = |x: f64| {
+        let s2 = ((x - x0) * alpha).cosh().powi(-2);
+        let t2 = 1.0 - s2;
+        h * (e * s2 - 0.75 * e * e * s2 * t2
+            + e.powi(3) * (0.625 * s2 * t2 - 1.2625 * s2 * s2 * t2))
+    };
+    let (p, _) = with(&["fluid.initial.profile=third_order"])
+        .build()
+        .unwrap();
+    let mut top = f64::MIN;
+    for i in p.fluid_indices() {
+        let (x, y) = (p.pos[i].x, p.pos[i].y);
+        assert!(y <= h + eta(x) + 1e-9, "({x}, {y}) above the surface");
+        // The divergence-free velocity with this wave's celerity.
+        assert!((p.vel[i].x - c * eta(x) / (h + eta(x))).abs() < 1e-12);
+        top = top.max(y);
+    }
+    assert!((top - (h + big_h)).abs() < 1e-9, "{top}");
+    // Lower flanks than Serre's wave: less water in the tank.
+    let (serre, _) = base().build().unwrap();
+    assert!(p.fluid_indices().count() < serre.fluid_indices().count());
+}
+
+#[test]
 fn dam_break_builds_the_column() {
     let s = with(&[
         "fluid.depth=0",

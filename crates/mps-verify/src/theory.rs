@@ -2,6 +2,7 @@
 //! `docs/method.md` §6. Its elevation η(x) and velocities live in
 //! [`mps_cases::solitary`], shared with the scene builder.
 
+use mps_cases::scene::SolitaryProfile;
 use mps_cases::solitary::SolitaryWave;
 
 /// Long-wave celerity of a solitary wave, c = sqrt(g (h + H)), m/s
@@ -11,10 +12,16 @@ pub fn celerity(g: f64, depth: f64, height: f64) -> f64 {
 }
 
 /// Third-order celerity (Grimshaw 1971, in Fenton 1972):
-/// c / sqrt(g h) = 1 + ε/2 − (3/20) ε² + (3/56) ε³, ε = H/h, m/s.
+/// c / sqrt(g h) = 1 + ε/2 − (3/20) ε² + (3/56) ε³, ε = H/h, m/s (the
+/// third-order wave's [`SolitaryWave::celerity`]).
 pub fn celerity_third_order(g: f64, depth: f64, height: f64) -> f64 {
-    let e = height / depth;
-    (g * depth).sqrt() * (1.0 + e / 2.0 - 0.15 * e * e + 3.0 / 56.0 * e * e * e)
+    SolitaryWave {
+        depth,
+        height,
+        crest_x: 0.0,
+        profile: SolitaryProfile::ThirdOrder,
+    }
+    .celerity(g)
 }
 
 #[cfg(test)]
