@@ -34,17 +34,15 @@ impl SolitaryWave {
     /// order, sqrt(4 h² (h + H) / (3 H)) for Serre's wave, and 1/α of the
     /// third-order wave, α h = sqrt(3ε/4) (1 − 5ε/8 + 71ε²/128) (method §6).
     pub fn length_scale(&self) -> f64 {
-        let h = self.depth;
-        let top = match self.profile {
-            SolitaryProfile::FirstOrder => h,
-            SolitaryProfile::Serre => h + self.height,
+        let (h, big_h) = (self.depth, self.height);
+        match self.profile {
+            SolitaryProfile::FirstOrder => (4.0 * h * h * h / (3.0 * big_h)).sqrt(),
+            SolitaryProfile::Serre => (4.0 * h * h * (h + big_h) / (3.0 * big_h)).sqrt(),
             SolitaryProfile::ThirdOrder => {
-                let e = self.height / h;
-                let alpha_h = (0.75 * e).sqrt() * (1.0 - 0.625 * e + 71.0 / 128.0 * e * e);
-                return h / alpha_h;
+                let e = big_h / h;
+                h / ((0.75 * e).sqrt() * (1.0 - 0.625 * e + 71.0 / 128.0 * e * e))
             }
-        };
-        (4.0 * h * h * top / (3.0 * self.height)).sqrt()
+        }
     }
 
     /// Slope dη/dx, m/m: −2 η tanh((x − x0) / k) / k for a sech² profile.
@@ -56,21 +54,22 @@ impl SolitaryWave {
             SolitaryProfile::ThirdOrder => {
                 // d/dξ of s², s²t², s⁴t² with ds/dξ = −s t, dt/dξ = s².
                 let s2 = 1.0 - t * t;
-                let (a2, a3, b3) = self.third_order_coefficients();
+                let (a, b) = self.third_order_coefficients();
                 let e = self.height / self.depth;
                 self.depth / k
                     * (-2.0 * e * s2 * t
-                        + (a2 + a3) * 2.0 * s2 * t * (s2 - t * t)
-                        + b3 * 2.0 * s2 * s2 * t * (s2 - 2.0 * t * t))
+                        + a * 2.0 * s2 * t * (s2 - t * t)
+                        + b * 2.0 * s2 * s2 * t * (s2 - 2.0 * t * t))
             }
         }
     }
 
-    /// The third-order profile's coefficients of s² t² at ε² and ε³ and of
-    /// s⁴ t² at ε³: η/h = ε s² + (a2 + a3) s² t² + b3 s⁴ t².
-    fn third_order_coefficients(&self) -> (f64, f64, f64) {
+    /// The third-order profile's coefficients (a, b) of s² t² and s⁴ t²:
+    /// η/h = ε s² + a s² t² + b s⁴ t², a = −(3/4) ε² + (5/8) ε³,
+    /// b = −(101/80) ε³.
+    fn third_order_coefficients(&self) -> (f64, f64) {
         let e = self.height / self.depth;
-        (-0.75 * e * e, 0.625 * e * e * e, -101.0 / 80.0 * e * e * e)
+        (-0.75 * e * e + 0.625 * e * e * e, -101.0 / 80.0 * e * e * e)
     }
 
     /// Elevation η(x) above still water, m: H / cosh²((x − x0) / k) for a
@@ -82,8 +81,8 @@ impl SolitaryWave {
             SolitaryProfile::ThirdOrder => {
                 let s2 = 1.0 / (c * c);
                 let t2 = 1.0 - s2;
-                let (a2, a3, b3) = self.third_order_coefficients();
-                self.height * s2 + self.depth * ((a2 + a3) * s2 * t2 + b3 * s2 * s2 * t2)
+                let (a, b) = self.third_order_coefficients();
+                self.height * s2 + self.depth * (a * s2 * t2 + b * s2 * s2 * t2)
             }
         }
     }

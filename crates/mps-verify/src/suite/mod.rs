@@ -665,9 +665,6 @@ impl Headlines {
     }
 }
 
-/// Every run the pages declare up front, in page order: all but those
-/// read during the run by an observer (still water, the pressure
-/// snapshots), which the pages run themselves, one after another.
 /// A page of the report, named on the command line (`--pages`) by its
 /// file's stem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -753,7 +750,9 @@ impl Page {
     }
 }
 
-/// Every run the suite plans up front (the pages' `plan`s).
+/// Every run the pages declare up front, in page order: all but those
+/// read during the run by an observer (still water, the pressure
+/// snapshots), which the pages run themselves, one after another.
 pub fn plan(p: &Profile) -> anyhow::Result<Vec<RunSpec>> {
     plan_pages(p, &Page::ALL)
 }
