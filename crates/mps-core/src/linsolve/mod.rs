@@ -83,11 +83,14 @@ impl LinearSystem {
         self.rhs.len()
     }
 
-    /// Sets [`LinearSystem::diag`] from the matrix.
+    /// Sets [`LinearSystem::diag`] from the matrix (rows in parallel).
     pub fn diagonal_from_matrix(&mut self) {
         let a = &self.matrix;
-        self.diag.clear();
-        self.diag.extend((0..a.n()).map(|u| a.diagonal(u)));
+        set_len_for_overwrite(&mut self.diag, a.n(), 0.0);
+        self.diag
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(u, d)| *d = a.diagonal(u));
     }
 
     /// Solves A x = b from the guess in `x` with `solver`. `par` is the

@@ -97,10 +97,12 @@ impl<T: Copy + Send + Sync> BlockRows<T> {
         &self.blocks[b].data[s..e]
     }
 
-    /// Row `i`, to change its entries in place.
-    pub(crate) fn row_mut(&mut self, i: usize) -> &mut [T] {
-        let (b, s, e) = self.span(i);
-        &mut self.blocks[b].data[s..e]
+    /// `f` on every entry of every row, blocks in parallel.
+    pub(crate) fn for_each_entry_mut(&mut self, f: impl Fn(&mut T) + Sync) {
+        let nb = self.n.div_ceil(BLOCK);
+        self.blocks[..nb]
+            .par_iter_mut()
+            .for_each(|blk| blk.data.iter_mut().for_each(&f));
     }
 
     /// The rows in order.
@@ -132,7 +134,10 @@ mod tests {
         assert_eq!(rows.len(), BLOCK + 1);
         assert_eq!(rows.iter().count(), BLOCK + 1);
         assert_eq!(rows.row(BLOCK), &[7 * BLOCK as u32]);
-        rows.row_mut(3)[0] = 1;
-        assert_eq!(rows.row(3), &[1]);
+        // Every entry of the rows in use is changed in place, and only those.
+        rows.for_each_entry_mut(|e| *e += 1);
+        for i in 0..=BLOCK {
+            assert_eq!(rows.row(i), &[7 * i as u32 + 1], "row {i}");
+        }
     }
 }

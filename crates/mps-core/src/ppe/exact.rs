@@ -57,30 +57,111 @@ impl<T: Copy + Default + Send + Sync> Columns<T> {
         (0..self.ptr.len().saturating_sub(1)).map(move |u| self.col(u))
     }
 
-    /// The columns of `rows` (m columns): for each, the rows that use it in
-    /// ascending order, with the entry's place in its row; `cursor` is scratch.
+    /// The columns of `rows` (m columns, each row's columns ascending): for
+    /// each, the rows that use it in ascending order, with the entry's place
+    /// in its row; `cursor` is scratch. Ranges of columns are counted and
+    /// filled in parallel; where an entry goes depends on the pattern alone,
+    /// so the result does not depend on the thread count.
     fn transpose_of(&mut self, rows: &BlockRows<(u32, T)>, m: usize, cursor: &mut Vec<usize>) {
+        let ranges = if rayon::current_num_threads() > 1 {
+            COLUMN_RANGES
+        } else {
+            1
+        };
+        let len = m.div_ceil(ranges).max(1);
         self.ptr.clear();
         self.ptr.resize(m + 1, 0);
-        for row in rows.iter() {
-            for e in row {
-                self.ptr[e.0 as usize + 1] += 1;
-            }
-        }
+        self.ptr[1..]
+            .par_chunks_mut(len)
+            .enumerate()
+            .for_each(|(k, count)| {
+                let lo = k * len;
+                for_each_in_columns(rows, lo, lo + count.len(), |_, _, u, _| count[u - lo] += 1);
+            });
         for u in 0..m {
             self.ptr[u + 1] += self.ptr[u];
         }
         set_len_for_overwrite(&mut self.entries, self.ptr[m], (0, 0, T::default()));
         cursor.clear();
         cursor.extend_from_slice(&self.ptr[..m]);
-        for (i, row) in rows.iter().enumerate() {
-            for (k, &(u, g)) in row.iter().enumerate() {
-                let at = &mut cursor[u as usize];
-                self.entries[*at] = (i as u32, k as u32, g);
-                *at += 1;
-            }
+        let ranges = m.div_ceil(len);
+        fill_columns(
+            rows,
+            &self.ptr,
+            len,
+            0..ranges,
+            &mut self.entries[..],
+            cursor,
+        );
+    }
+}
+
+/// Columns counted and filled per range in [`Columns::transpose_of`] when
+/// more than one thread runs.
+const COLUMN_RANGES: usize = 16;
+
+/// `f(i, k, u, v)` for every entry k = (u, v) of row i of `rows` with u in
+/// `lo..hi`, rows ascending; each row's columns are ascending.
+fn for_each_in_columns<T: Copy + Send + Sync>(
+    rows: &BlockRows<(u32, T)>,
+    lo: usize,
+    hi: usize,
+    mut f: impl FnMut(usize, usize, usize, T),
+) {
+    for (i, row) in rows.iter().enumerate() {
+        let (Some(first), Some(last)) = (row.first(), row.last()) else {
+            continue;
+        };
+        if (first.0 as usize) >= hi || (last.0 as usize) < lo {
+            continue;
+        }
+        // Rows lie mostly inside one range: search only where they cross it.
+        let s = if (first.0 as usize) >= lo {
+            0
+        } else {
+            row.partition_point(|e| (e.0 as usize) < lo)
+        };
+        let e = if (last.0 as usize) < hi {
+            row.len()
+        } else {
+            row.partition_point(|e| (e.0 as usize) < hi)
+        };
+        for (k, &(u, v)) in row.iter().enumerate().take(e).skip(s) {
+            f(i, k, u as usize, v);
         }
     }
+}
+
+/// Fills the columns of the ranges `ks` (ranges of `len` columns; `out`
+/// and `cursor` start at the first of them), splitting the ranges in
+/// halves with `rayon::join`, which needs no heap allocation.
+fn fill_columns<T: Copy + Send + Sync>(
+    rows: &BlockRows<(u32, T)>,
+    ptr: &[usize],
+    len: usize,
+    ks: std::ops::Range<usize>,
+    out: &mut [(u32, u32, T)],
+    cursor: &mut [usize],
+) {
+    let m = ptr.len() - 1;
+    let first = |k: usize| (k * len).min(m);
+    if ks.len() > 1 {
+        let mid = ks.start + ks.len() / 2;
+        let (o0, o1) = out.split_at_mut(ptr[first(mid)] - ptr[first(ks.start)]);
+        let (c0, c1) = cursor.split_at_mut(first(mid) - first(ks.start));
+        rayon::join(
+            || fill_columns(rows, ptr, len, ks.start..mid, o0, c0),
+            || fill_columns(rows, ptr, len, mid..ks.end, o1, c1),
+        );
+        return;
+    }
+    let (lo, hi) = (first(ks.start), first(ks.end));
+    let base = ptr[lo];
+    for_each_in_columns(rows, lo, hi, |i, k, u, v| {
+        let at = &mut cursor[u - lo];
+        out[*at - base] = (i as u32, k as u32, v);
+        *at += 1;
+    });
 }
 
 /// The exact projection: its options, its last assembly (with the rows and
@@ -120,6 +201,9 @@ pub struct ExactProjection {
     /// Scratch: fill cursors of Ĝ's columns, then per row of ĜᵀĜ the
     /// entries of its lower triangle and their fill cursor.
     lower: Vec<usize>,
+    /// Scratch: each particle's unknown (or u32::MAX) and its share of the
+    /// right-hand side there.
+    shares: Vec<(u32, f64)>,
 }
 
 thread_local! {
@@ -341,6 +425,7 @@ impl ExactProjection {
             r_cols: Columns::default(),
             rows: BlockRows::default(),
             lower: Vec::new(),
+            shares: Vec::new(),
         }
     }
 
@@ -482,11 +567,9 @@ impl ExactProjection {
             }
         }
         let m = asm.particle_of.len();
-        for i in 0..self.g_rows.len() {
-            for e in self.g_rows.row_mut(i) {
-                e.0 = asm.unknown_of[e.0 as usize];
-            }
-        }
+        let unknown_of = &asm.unknown_of;
+        self.g_rows
+            .for_each_entry_mut(|e| e.0 = unknown_of[e.0 as usize]);
         self.g_cols.transpose_of(&self.g_rows, m, &mut self.lower);
     }
 
@@ -668,29 +751,43 @@ impl ExactProjection {
             sum / weights
         };
         let compression = |n: f64, k: usize| relaxation * (n - reference(k)) / (lat.n0 * dt);
-        for (k, &kind_k) in kind.iter().enumerate() {
-            let Some(col) = column(inp, &self.owner, k) else {
-                continue;
-            };
-            let u = asm.unknown_of[col as usize];
-            if u == u32::MAX {
-                continue;
-            }
-            let mut target = 0.0;
-            for (j, akj) in weighted(nb, &self.pair_weight, k) {
-                target -= (inp.vel[j] - inp.vel[k]).dot(&(minv[k] * akj));
-            }
-            target *= c;
-            // The density term at fluid particles only: a wall particle's
-            // number density is short wherever the fluid is, by design.
-            if col as usize == k && kind_k == Kind::Fluid {
-                let n = match self.density_excess {
-                    DensityExcess::Particle => inp.start_number_density[k],
-                    DensityExcess::Smoothed => reference(k) + smoothed_excess(k),
+        let (owner, unknown_of, pair_weight) = (&self.owner, &asm.unknown_of, &self.pair_weight);
+        let (gamma, density_excess) = (self.gamma, self.density_excess);
+        // Each particle's share in parallel, then added to its unknown in
+        // particle order (the same bits at any thread count).
+        set_len_for_overwrite(&mut self.shares, kind.len(), (u32::MAX, 0.0));
+        self.shares
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k, share)| {
+                *share = (u32::MAX, 0.0);
+                let Some(col) = column(inp, owner, k) else {
+                    return;
                 };
-                target += self.gamma * compression(n, k).max(0.0);
+                let u = unknown_of[col as usize];
+                if u == u32::MAX {
+                    return;
+                }
+                let mut target = 0.0;
+                for (j, akj) in weighted(nb, pair_weight, k) {
+                    target -= (inp.vel[j] - inp.vel[k]).dot(&(minv[k] * akj));
+                }
+                target *= c;
+                // The density term at fluid particles only: a wall particle's
+                // number density is short wherever the fluid is, by design.
+                if col as usize == k && kind[k] == Kind::Fluid {
+                    let n = match density_excess {
+                        DensityExcess::Particle => inp.start_number_density[k],
+                        DensityExcess::Smoothed => reference(k) + smoothed_excess(k),
+                    };
+                    target += gamma * compression(n, k).max(0.0);
+                }
+                *share = (u, (rho / dt) * target / (c * c));
+            });
+        for &(u, share) in &self.shares {
+            if u != u32::MAX {
+                rhs[u as usize] += share;
             }
-            rhs[u as usize] += (rho / dt) * target / (c * c);
         }
     }
 
@@ -782,7 +879,7 @@ impl PressureProjection for ExactProjection {
 
 #[cfg(test)]
 mod tests {
-    use super::{mirror_upper, BlockRows, MIRROR_RANGES};
+    use super::{mirror_upper, BlockRows, Columns, COLUMN_RANGES, MIRROR_RANGES};
     use crate::linsolve::CsrMatrix;
 
     /// A symmetric pattern with couplings near the diagonal and some far
@@ -811,6 +908,45 @@ mod tests {
                 let got: Vec<(usize, f64)> = a.entries(u).collect();
                 assert_eq!(got, want, "row {u}");
             }
+        }
+    }
+
+    /// Rows with ascending columns, some empty, over more columns than there
+    /// are ranges: the columns list, for each column, every (row, place,
+    /// value) that uses it in ascending rows, on one thread and on three.
+    #[test]
+    fn the_columns_of_sorted_rows_are_their_transpose_at_any_thread_count() {
+        let (n, m) = (5 * COLUMN_RANGES + 3, 9 * COLUMN_RANGES + 2);
+        let used = |i: usize, u: usize| (i * 3 + u * 5) % 7 < 2 || u == (i * 13) % m;
+        let mut rows = BlockRows::<(u32, f64)>::default();
+        rows.fill(n, |i, row| {
+            if i % 11 != 4 {
+                row.extend(
+                    (0..m)
+                        .filter(|&u| used(i, u))
+                        .map(|u| (u as u32, (i * m + u) as f64)),
+                );
+            }
+        });
+        let want: Vec<Vec<(u32, u32, f64)>> = (0..m)
+            .map(|u| {
+                (0..n)
+                    .filter_map(|i| {
+                        let k = rows.row(i).iter().position(|e| e.0 as usize == u)?;
+                        Some((i as u32, k as u32, rows.row(i)[k].1))
+                    })
+                    .collect()
+            })
+            .collect();
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (mut cols, mut cursor) = (Columns::<f64>::default(), Vec::new());
+            pool.install(|| cols.transpose_of(&rows, m, &mut cursor));
+            let got: Vec<Vec<(u32, u32, f64)>> = cols.iter().map(|c| c.to_vec()).collect();
+            assert_eq!(got, want, "{threads} threads");
         }
     }
 }
