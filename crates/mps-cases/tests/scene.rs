@@ -190,6 +190,20 @@ fn overrides_index_probe_lists() {
         mps_cases::scene::ProbeSpec::Pressure(p) => assert_eq!(p.radius, 3.0),
         other => panic!("{other:?}"),
     }
+    // The form error messages name a probe's keys in works as well.
+    s.apply_override("probes[0].radius=2.5").unwrap();
+    match &s.probes[0] {
+        mps_cases::scene::ProbeSpec::Pressure(p) => assert_eq!(p.radius, 2.5),
+        other => panic!("{other:?}"),
+    }
+    for spec in [
+        "probes[0.radius=3",
+        "probes]0[.radius=3",
+        "probes[[0]].radius=3",
+    ] {
+        let err = s.apply_override(spec).unwrap_err().to_string();
+        assert!(err.contains("unmatched bracket"), "{spec}: {err}");
+    }
     let err = s
         .apply_override("probes.4.radius=3")
         .unwrap_err()

@@ -40,7 +40,8 @@ enum Command {
         scene: Option<PathBuf>,
         /// Override a scene key, e.g. `--set numerics.particle_spacing=0.02`
         /// or `--set 'numerics.viscosity={kind="constant_eddy",nu_t=0.002}'`
-        /// (VALUE is a TOML value; a bare word is a string). Repeatable.
+        /// (VALUE is a TOML value; a bare word is a string). A list entry is
+        /// indexed as `probes.0.radius` or `'probes[0].radius'`. Repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// Output directory (default: the scene's, `out/<name>`).

@@ -33,9 +33,34 @@ fn parse_value(text: &str) -> Result<toml::Value, String> {
     }
 }
 
+/// `key` with every `[i]` written as the segment `.i`: `probes[2].times`,
+/// the form error messages use, is `probes.2.times`.
+fn bracket_indices_as_segments(key: &str) -> Result<String, String> {
+    let unmatched = || format!("key `{key}` has an unmatched bracket");
+    let (mut out, mut rest) = (String::with_capacity(key.len()), key);
+    while let Some(open) = rest.find('[') {
+        let (before, after) = (&rest[..open], &rest[open + 1..]);
+        let close = after.find(']').ok_or_else(unmatched)?;
+        if before.contains(']') || after[..close].contains('[') {
+            return Err(unmatched());
+        }
+        out.push_str(before);
+        out.push('.');
+        out.push_str(&after[..close]);
+        rest = &after[close + 1..];
+    }
+    if rest.contains(']') {
+        return Err(unmatched());
+    }
+    out.push_str(rest);
+    Ok(out)
+}
+
 /// Sets the dotted `key` in `table` to `value`, creating missing tables on
-/// the way. A numeric segment indexes an array (`probes.0.radius`).
+/// the way. A numeric segment indexes an array (`probes.0.radius`, or
+/// `probes[0].radius`).
 fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let key = &bracket_indices_as_segments(key)?;
     let parts: Vec<&str> = key.split('.').map(str::trim).collect();
     if parts.iter().any(|p| p.is_empty()) {
         return Err(format!("key `{key}` has an empty segment"));
@@ -308,7 +333,7 @@ impl Scene {
     ///
     /// The scene is written to a TOML table, the dotted key set (missing
     /// tables are created; a numeric segment indexes a list, as in
-    /// `probes.0.radius`), and the table read back. VALUE is parsed as a TOML
+    /// `probes.0.radius` or `probes[0].radius`), and the table read back. VALUE is parsed as a TOML
     /// value; a bare word that is not one (`koshizuka1996`) is taken as a
     /// string. An unknown key is an error naming it; on any error the scene
     /// is left unchanged.
