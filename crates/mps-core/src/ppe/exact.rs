@@ -63,6 +63,7 @@ impl<T: Copy + Default + Send + Sync> Columns<T> {
     /// filled in parallel; where an entry goes depends on the pattern alone,
     /// so the result does not depend on the thread count.
     fn transpose_of(&mut self, rows: &BlockRows<(u32, T)>, m: usize, cursor: &mut Vec<usize>) {
+        debug_assert!(rows.iter().all(|r| r.windows(2).all(|w| w[0].0 < w[1].0)));
         let ranges = if rayon::current_num_threads() > 1 {
             COLUMN_RANGES
         } else {
