@@ -333,9 +333,9 @@ impl Scene {
     ///
     /// The scene is written to a TOML table, the dotted key set (missing
     /// tables are created; a numeric segment indexes a list, as in
-    /// `probes.0.radius` or `probes[0].radius`), and the table read back. VALUE is parsed as a TOML
-    /// value; a bare word that is not one (`koshizuka1996`) is taken as a
-    /// string. An unknown key is an error naming it; on any error the scene
+    /// `probes.0.radius` or `probes[0].radius`), and the table read back.
+    /// VALUE is parsed as a TOML value; a bare word that is not one
+    /// (`koshizuka1996`) is taken as a string. An unknown key is an error naming it; on any error the scene
     /// is left unchanged.
     pub fn apply_override(&mut self, spec: &str) -> Result<(), SceneError> {
         let file = file_label(self.source.as_deref());

@@ -64,12 +64,13 @@ impl<T: Copy + Default + Send + Sync> Columns<T> {
     /// so the result does not depend on the thread count.
     fn transpose_of(&mut self, rows: &BlockRows<(u32, T)>, m: usize, cursor: &mut Vec<usize>) {
         debug_assert!(rows.iter().all(|r| r.windows(2).all(|w| w[0].0 < w[1].0)));
-        let ranges = if rayon::current_num_threads() > 1 {
+        let wanted = if rayon::current_num_threads() > 1 {
             COLUMN_RANGES
         } else {
             1
         };
-        let len = m.div_ceil(ranges).max(1);
+        // Columns per range; the last range may be shorter.
+        let len = m.div_ceil(wanted).max(1);
         self.ptr.clear();
         self.ptr.resize(m + 1, 0);
         self.ptr[1..]
@@ -85,12 +86,11 @@ impl<T: Copy + Default + Send + Sync> Columns<T> {
         set_len_for_overwrite(&mut self.entries, self.ptr[m], (0, 0, T::default()));
         cursor.clear();
         cursor.extend_from_slice(&self.ptr[..m]);
-        let ranges = m.div_ceil(len);
         fill_columns(
             rows,
             &self.ptr,
             len,
-            0..ranges,
+            0..m.div_ceil(len),
             &mut self.entries[..],
             cursor,
         );
