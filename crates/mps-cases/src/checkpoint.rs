@@ -33,7 +33,7 @@ use crate::run::fnv1a64;
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"MPSCKPT\0";
 /// Version of the layout; a checkpoint of another version is refused.
-const FORMAT: u64 = 1;
+const FORMAT: u64 = 2;
 /// Magic, format, payload length, payload hash.
 const HEADER: usize = 8 + 3 * 8;
 
@@ -287,6 +287,7 @@ persist_fields!(SimulationState {
     neighbours_built_at,
     start_number_density,
     reference_number_density,
+    start_reference_number_density,
     multigrid,
     initial_projection_removed,
 });
@@ -422,6 +423,7 @@ mod tests {
                 steps: 17,
                 start_number_density: vec![6.5, 7.25],
                 reference_number_density: vec![7.0, 7.5],
+                start_reference_number_density: vec![7.25, 7.5],
                 multigrid: MultigridCache {
                     spectral_radii: vec![(1.9, 1.1), (0.0, 0.0)],
                     setups: 33,

@@ -162,6 +162,9 @@ pub struct Simulation {
     /// The compression-only term's reference of each particle (§4.4);
     /// empty for the lattice's n0.
     reference_number_density: Vec<f64>,
+    /// The reference at the start of the run, which the shifts' part
+    /// relaxes back to (§4.4); empty unless `reference_relaxation` > 0.
+    start_reference_number_density: Vec<f64>,
     initial_projection_removed: Option<f64>,
 }
 
@@ -195,11 +198,15 @@ impl Simulation {
             end_number_density: Vec::new(),
             end_number_density_at: Vec::new(),
             reference_number_density: Vec::new(),
+            start_reference_number_density: Vec::new(),
             initial_projection_removed: None,
         };
         sim.neighbours.build(&sim.particles.pos);
         sim.update_number_density();
         sim.reference_number_density = sim.initial_reference();
+        if sim.reference_relaxation() > 0.0 {
+            sim.start_reference_number_density = sim.reference_number_density.clone();
+        }
         Ok(sim)
     }
 
@@ -220,6 +227,18 @@ impl Simulation {
             .iter()
             .map(|&n| n.max(n0))
             .collect()
+    }
+
+    /// The rate, 1/s, at which the shifts' part of the reference relaxes
+    /// (§4.4); 0 when it does not.
+    fn reference_relaxation(&self) -> f64 {
+        match self.config.ppe.projection {
+            crate::config::ppe::Projection::Exact {
+                reference_relaxation,
+                ..
+            } => reference_relaxation,
+            _ => 0.0,
+        }
     }
 
     /// The options.
@@ -602,7 +621,28 @@ impl Simulation {
         if follow {
             self.neighbours.update(&self.particles.pos);
             self.add_end_number_density_to_reference();
+            self.relax_reference(dt);
         }
+    }
+
+    /// reference_i → start_i + (reference_i − start_i) exp(−rate Δt) at the
+    /// fluid particles (§4.4): the shifts' part decays, so the reference
+    /// cannot wander far from the start's over many steps.
+    fn relax_reference(&mut self, dt: f64) {
+        let rate = self.reference_relaxation();
+        if rate == 0.0 {
+            return;
+        }
+        let keep = (-rate * dt).exp();
+        let (start, kind) = (&self.start_reference_number_density, &self.particles.kind);
+        self.reference_number_density
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, r)| {
+                if kind[i] == Kind::Fluid {
+                    *r = start[i] + (*r - start[i]) * keep;
+                }
+            });
     }
 
     /// reference_i += n_i at the positions after the shift, fluid particles

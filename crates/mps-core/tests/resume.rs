@@ -20,6 +20,7 @@ fn config_consistent() -> SolverConfig {
     cfg.ppe.projection = Projection::Exact {
         stabilisation: 0.05,
         density_reference: mps_core::config::ppe::DensityReference::InitialAndShifts,
+        reference_relaxation: 0.0,
         density_excess: Default::default(),
         stabilisation_operator: Default::default(),
     };
@@ -117,4 +118,19 @@ fn a_restored_simulation_of_the_exact_projection_steps_on_bit_for_bit() {
 #[test]
 fn a_restored_simulation_of_the_exact_projection_with_shifting_steps_on_bit_for_bit() {
     restored_steps_on_bit_for_bit(config_consistent);
+}
+
+#[test]
+fn a_restored_simulation_whose_reference_relaxes_steps_on_bit_for_bit() {
+    restored_steps_on_bit_for_bit(|| {
+        let mut cfg = config_consistent();
+        if let Projection::Exact {
+            reference_relaxation,
+            ..
+        } = &mut cfg.ppe.projection
+        {
+            *reference_relaxation = 20.0;
+        }
+        cfg
+    });
 }

@@ -389,6 +389,7 @@ fn config_with_reference(l0: f64, reference: DensityReference) -> SolverConfig {
     cfg.ppe.projection = Projection::Exact {
         stabilisation: 0.05,
         density_reference: reference,
+        reference_relaxation: 0.0,
         density_excess: Default::default(),
         stabilisation_operator: Default::default(),
     };
@@ -462,4 +463,46 @@ fn the_shifts_leave_no_excess_to_expand_with_the_reference_that_follows_them() {
     let following = rise(DensityReference::InitialAndShifts);
     println!("centre of mass after 200 steps: {initial:+.4} l0 (initial), {following:+.4} l0 (initial and shifts)");
     assert!(following < initial, "{following} l0 against {initial} l0");
+}
+
+/// Method §4.4: `reference_relaxation` decays the shifts' part of the
+/// reference at a rate; at an infinite rate nothing of it is left after a
+/// step, and the run is the fixed [`DensityReference::Initial`] one, bit
+/// for bit, while a rate of zero is the reference that follows the shifts.
+#[test]
+fn an_instant_relaxation_of_the_reference_is_the_fixed_reference() {
+    let run = |reference: DensityReference, relaxation: f64| {
+        let l0 = DEPTH / 10.0;
+        let mut cfg = config_with_reference(l0, reference);
+        if let Projection::Exact {
+            reference_relaxation,
+            ..
+        } = &mut cfg.ppe.projection
+        {
+            *reference_relaxation = relaxation;
+        }
+        cfg.shifting = mps_core::Shifting::Advective {
+            coefficient: 1.0,
+            max_shift: 0.05,
+        };
+        let mut p = still_water_tank(WIDTH, DEPTH, 0.7, l0, dummy_layers_for(3.1));
+        add_gaussian_flow(&mut p);
+        let mut sim = Simulation::new(p, cfg).unwrap();
+        for _ in 0..40 {
+            sim.step().unwrap();
+        }
+        let p = &sim.particles;
+        p.pos
+            .iter()
+            .flat_map(|r| [r.x, r.y])
+            .chain(p.pressure.iter().copied())
+            .map(f64::to_bits)
+            .collect::<Vec<u64>>()
+    };
+    let fixed = run(DensityReference::Initial, 0.0);
+    let following = run(DensityReference::InitialAndShifts, 0.0);
+    assert!(following != fixed, "the shifts change the reference");
+    assert!(run(DensityReference::InitialAndShifts, f64::MAX) == fixed);
+    let relaxed = run(DensityReference::InitialAndShifts, 10.0);
+    assert!(relaxed != fixed && relaxed != following);
 }

@@ -353,7 +353,7 @@ pub(crate) fn positive(name: &str, v: f64) -> Result<(), ConfigError> {
 
 #[cfg(test)]
 mod tests {
-    use super::ppe::{LinearSolver, Projection, SourceTerm};
+    use super::ppe::{DensityReference, LinearSolver, Projection, SourceTerm};
     use super::*;
 
     #[test]
@@ -405,10 +405,30 @@ mod tests {
         cfg.ppe.projection = Projection::Exact {
             stabilisation: 0.0,
             density_reference: Default::default(),
+            reference_relaxation: 0.0,
             density_excess: Default::default(),
             stabilisation_operator: Default::default(),
         };
         assert_eq!(field(&cfg), Err("ppe.projection.stabilisation".into()));
+        for (reference, rate) in [
+            (DensityReference::InitialAndShifts, -1.0),
+            (DensityReference::InitialAndShifts, f64::NAN),
+            (DensityReference::Initial, 1.0),
+            (DensityReference::Lattice, 1.0),
+        ] {
+            cfg.ppe.projection = Projection::Exact {
+                stabilisation: 0.05,
+                density_reference: reference,
+                reference_relaxation: rate,
+                density_excess: Default::default(),
+                stabilisation_operator: Default::default(),
+            };
+            assert_eq!(
+                field(&cfg),
+                Err("ppe.projection.reference_relaxation".into()),
+                "{reference:?} at {rate} /s"
+            );
+        }
     }
 
     #[test]

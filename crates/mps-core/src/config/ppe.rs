@@ -87,6 +87,12 @@ pub enum Projection {
         /// compression from (method §4.4). Default `"initial_and_shifts"`.
         #[serde(default)]
         density_reference: DensityReference,
+        /// Rate, 1/s, at which the shifts' part of the
+        /// `"initial_and_shifts"` reference decays back to the start's
+        /// (method §4.4): bounds how far the reference can wander. Default
+        /// 0, never.
+        #[serde(default)]
+        reference_relaxation: f64,
         /// Which excess over that reference the term expands (method §4.4).
         /// Default each particle's own.
         #[serde(default)]
@@ -163,6 +169,7 @@ impl Projection {
         Projection::Exact {
             stabilisation: default_stabilisation(),
             density_reference: DensityReference::default(),
+            reference_relaxation: 0.0,
             density_excess: DensityExcess::default(),
             stabilisation_operator: StabilisationOperator::default(),
         }
@@ -249,13 +256,36 @@ impl SourceTerm {
 }
 
 impl Projection {
-    /// Checks ε of the exact projection.
+    /// Checks ε and the reference's relaxation of the exact projection.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if let Projection::Exact { stabilisation, .. } = *self {
+        if let Projection::Exact {
+            stabilisation,
+            density_reference,
+            reference_relaxation,
+            ..
+        } = *self
+        {
             if !(stabilisation > 0.0 && stabilisation <= 1.0) {
                 return Err(ConfigError::new(
                     "stabilisation",
                     format!("must be in (0, 1], got {stabilisation}; 0.05 is the default"),
+                ));
+            }
+            if !(reference_relaxation.is_finite() && reference_relaxation >= 0.0) {
+                return Err(ConfigError::new(
+                    "reference_relaxation",
+                    format!("must be finite and >= 0 (1/s), got {reference_relaxation}"),
+                ));
+            }
+            if reference_relaxation > 0.0 && density_reference != DensityReference::InitialAndShifts
+            {
+                return Err(ConfigError::new(
+                    "reference_relaxation",
+                    format!(
+                        "relaxes the shifts' part of the \"initial_and_shifts\" reference; \
+                         with density_reference = \"{}\" set it to 0",
+                        format!("{density_reference:?}").to_lowercase()
+                    ),
                 ));
             }
         }

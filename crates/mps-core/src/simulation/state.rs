@@ -45,6 +45,9 @@ pub struct SimulationState {
     /// The density term's reference of each particle, from the start of the
     /// run (empty unless the projection asks for it, method §4.4).
     pub reference_number_density: Vec<f64>,
+    /// That reference at the start of the run (empty unless it relaxes,
+    /// method §4.4).
+    pub start_reference_number_density: Vec<f64>,
     /// What the multigrid preconditioner carries between solves.
     pub multigrid: MultigridCache,
     /// Kinetic energy the initial projection removed, J/m, once it has run.
@@ -61,6 +64,7 @@ impl Simulation {
             neighbours_built_at: self.neighbours.built_at().to_vec(),
             start_number_density: self.start_number_density.clone(),
             reference_number_density: self.reference_number_density.clone(),
+            start_reference_number_density: self.start_reference_number_density.clone(),
             multigrid: self.ppe.get().assembly().system.multigrid_cache(),
             initial_projection_removed: self.initial_projection_removed,
         }
@@ -79,6 +83,7 @@ impl Simulation {
         sim.step = state.steps;
         sim.start_number_density = state.start_number_density;
         sim.reference_number_density = state.reference_number_density;
+        sim.start_reference_number_density = state.start_reference_number_density;
         sim.initial_projection_removed = state.initial_projection_removed;
         sim.ppe
             .get_mut()
