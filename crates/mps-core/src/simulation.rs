@@ -231,7 +231,7 @@ impl Simulation {
 
     /// The rate, 1/s, at which the shifts' part of the reference relaxes
     /// (§4.4); 0 when it does not.
-    fn reference_relaxation(&self) -> f64 {
+    pub(crate) fn reference_relaxation(&self) -> f64 {
         match self.config.ppe.projection {
             crate::config::ppe::Projection::Exact {
                 reference_relaxation,

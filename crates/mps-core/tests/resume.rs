@@ -120,17 +120,34 @@ fn a_restored_simulation_of_the_exact_projection_with_shifting_steps_on_bit_for_
     restored_steps_on_bit_for_bit(config_consistent);
 }
 
+/// [`config_consistent`] with the shifts' part of the reference relaxing at
+/// `rate` (method §4.4).
+fn config_relaxed(rate: f64) -> SolverConfig {
+    let mut cfg = config_consistent();
+    if let Projection::Exact {
+        reference_relaxation,
+        ..
+    } = &mut cfg.ppe.projection
+    {
+        *reference_relaxation = rate;
+    }
+    cfg
+}
+
 #[test]
 fn a_restored_simulation_whose_reference_relaxes_steps_on_bit_for_bit() {
-    restored_steps_on_bit_for_bit(|| {
-        let mut cfg = config_consistent();
-        if let Projection::Exact {
-            reference_relaxation,
-            ..
-        } = &mut cfg.ppe.projection
-        {
-            *reference_relaxation = 20.0;
-        }
-        cfg
-    });
+    restored_steps_on_bit_for_bit(|| config_relaxed(20.0));
+}
+
+/// A state without the start's reference cannot relax towards it: named,
+/// not a panic at the first step.
+#[test]
+fn a_state_of_a_run_that_did_not_relax_is_refused_by_a_relaxing_config() {
+    let mut sim = Simulation::new(sloshing(), config_relaxed(0.0)).unwrap();
+    steps(&mut sim, 2);
+    let Err(err) = Simulation::from_state(sim.state(), config_relaxed(20.0)) else {
+        panic!("a state without start references is refused");
+    };
+    assert_eq!(err.field, "ppe.projection.reference_relaxation");
+    assert!(err.message.contains("does not relax"), "{}", err.message);
 }

@@ -84,6 +84,17 @@ impl Simulation {
         sim.start_number_density = state.start_number_density;
         sim.reference_number_density = state.reference_number_density;
         sim.start_reference_number_density = state.start_reference_number_density;
+        let n = sim.reference_number_density.len();
+        if sim.reference_relaxation() > 0.0 && sim.start_reference_number_density.len() != n {
+            return Err(ConfigError::new(
+                "ppe.projection.reference_relaxation",
+                format!(
+                    "the state holds {} start references for {n} particles: it was taken from \
+                     a run whose reference does not relax; continue it with the rate it ran with",
+                    sim.start_reference_number_density.len()
+                ),
+            ));
+        }
         sim.initial_projection_removed = state.initial_projection_removed;
         sim.ppe
             .get_mut()
