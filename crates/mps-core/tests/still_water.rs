@@ -466,9 +466,10 @@ fn the_shifts_leave_no_excess_to_expand_with_the_reference_that_follows_them() {
 }
 
 /// Method §4.4: `reference_relaxation` decays the shifts' part of the
-/// reference at a rate; at an infinite rate nothing of it is left after a
-/// step, and the run is the fixed [`DensityReference::Initial`] one, bit
-/// for bit, while a rate of zero is the reference that follows the shifts.
+/// reference at a rate; at a rate so large that exp(−a Δt) is 0 nothing of
+/// it is left after a step, and the run is the fixed
+/// [`DensityReference::Initial`] one, bit for bit, while a rate of zero is
+/// the reference that follows the shifts.
 #[test]
 fn an_instant_relaxation_of_the_reference_is_the_fixed_reference() {
     let run = |reference: DensityReference, relaxation: f64| {
