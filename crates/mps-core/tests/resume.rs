@@ -16,11 +16,17 @@ const L0: f64 = 0.02;
 /// the shifts' changes of it (docs/method.md §3.8, §4.4, §6; [`sloshing`]
 /// starts denser than the lattice, so that reference is part of the state).
 fn config_consistent() -> SolverConfig {
+    config_relaxed(0.0)
+}
+
+/// [`config_consistent`] with the shifts' part of the reference relaxing at
+/// `rate` (method §4.4).
+fn config_relaxed(rate: f64) -> SolverConfig {
     let mut cfg = config(true);
     cfg.ppe.projection = Projection::Exact {
         stabilisation: 0.05,
         density_reference: mps_core::config::ppe::DensityReference::InitialAndShifts,
-        reference_relaxation: 0.0,
+        reference_relaxation: rate,
         density_excess: Default::default(),
         stabilisation_operator: Default::default(),
     };
@@ -118,20 +124,6 @@ fn a_restored_simulation_of_the_exact_projection_steps_on_bit_for_bit() {
 #[test]
 fn a_restored_simulation_of_the_exact_projection_with_shifting_steps_on_bit_for_bit() {
     restored_steps_on_bit_for_bit(config_consistent);
-}
-
-/// [`config_consistent`] with the shifts' part of the reference relaxing at
-/// `rate` (method §4.4).
-fn config_relaxed(rate: f64) -> SolverConfig {
-    let mut cfg = config_consistent();
-    if let Projection::Exact {
-        reference_relaxation,
-        ..
-    } = &mut cfg.ppe.projection
-    {
-        *reference_relaxation = rate;
-    }
-    cfg
 }
 
 #[test]

@@ -279,6 +279,17 @@ struct ThreadCase {
     fewest_fluid: usize,
 }
 
+/// The bits of every particle's position, velocity and pressure.
+fn bits(p: &Particles) -> Vec<u64> {
+    p.pos
+        .iter()
+        .chain(&p.vel)
+        .flat_map(|v| [v.x, v.y])
+        .chain(p.pressure.iter().copied())
+        .map(f64::to_bits)
+        .collect()
+}
+
 #[test]
 fn results_are_identical_at_one_and_two_threads() {
     // The consistent scheme runs on more than two blocks of 512 rows, from
@@ -342,17 +353,7 @@ fn results_are_identical_at_one_and_two_threads() {
         };
         let (a, b) = (run_with(1), run_with(2));
         assert!(a.count(Kind::Fluid) >= fewest_fluid);
-        let bits = |v: &[mps_core::Vec2]| {
-            v.iter()
-                .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(bits(&a.pos), bits(&b.pos));
-        assert_eq!(bits(&a.vel), bits(&b.vel));
-        assert_eq!(
-            a.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
-            b.pressure.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
-        );
+        assert!(bits(&a) == bits(&b), "1 and 2 threads differ");
     }
 }
 
@@ -385,11 +386,17 @@ fn the_velocity_projection_removes_energy_once_and_leaves_the_particles() {
 
 /// [`config_exact`] with the density term measured from `reference` (§4.4).
 fn config_with_reference(l0: f64, reference: DensityReference) -> SolverConfig {
+    config_with_relaxed_reference(l0, reference, 0.0)
+}
+
+/// [`config_with_reference`] with the shifts' part of the reference relaxing
+/// at `rate` (§4.4).
+fn config_with_relaxed_reference(l0: f64, reference: DensityReference, rate: f64) -> SolverConfig {
     let mut cfg = config_exact(l0);
     cfg.ppe.projection = Projection::Exact {
         stabilisation: 0.05,
         density_reference: reference,
-        reference_relaxation: 0.0,
+        reference_relaxation: rate,
         density_excess: Default::default(),
         stabilisation_operator: Default::default(),
     };
@@ -474,14 +481,7 @@ fn the_shifts_leave_no_excess_to_expand_with_the_reference_that_follows_them() {
 fn an_instant_relaxation_of_the_reference_is_the_fixed_reference() {
     let run = |reference: DensityReference, relaxation: f64| {
         let l0 = DEPTH / 10.0;
-        let mut cfg = config_with_reference(l0, reference);
-        if let Projection::Exact {
-            reference_relaxation,
-            ..
-        } = &mut cfg.ppe.projection
-        {
-            *reference_relaxation = relaxation;
-        }
+        let mut cfg = config_with_relaxed_reference(l0, reference, relaxation);
         cfg.shifting = mps_core::Shifting::Advective {
             coefficient: 1.0,
             max_shift: 0.05,
@@ -492,13 +492,7 @@ fn an_instant_relaxation_of_the_reference_is_the_fixed_reference() {
         for _ in 0..40 {
             sim.step().unwrap();
         }
-        let p = &sim.particles;
-        p.pos
-            .iter()
-            .flat_map(|r| [r.x, r.y])
-            .chain(p.pressure.iter().copied())
-            .map(f64::to_bits)
-            .collect::<Vec<u64>>()
+        bits(&sim.particles)
     };
     let fixed = run(DensityReference::Initial, 0.0);
     let following = run(DensityReference::InitialAndShifts, 0.0);
