@@ -601,9 +601,11 @@ impl Scene {
         }
     }
 
-    /// The numerics' method choices with Δt_max written out.
+    /// The numerics' method choices with Δt_max and the density
+    /// reference's relaxation rate written out.
     fn resolved_method(&self) -> Method {
         let mut method = self.numerics.method;
+        method.ppe.projection = method.ppe.projection.resolved();
         if let TimeStep::Adaptive { max_dt, .. } = &mut method.time_step {
             *max_dt = self.max_dt();
         }

@@ -102,6 +102,32 @@ fn resolved_scene_round_trips_through_toml() {
     );
 }
 
+/// A resolved scene states the density reference's relaxation rate it runs
+/// with (method §4.4), set or not.
+#[test]
+fn a_resolved_scene_writes_out_the_reference_relaxation() {
+    let rate = mps_core::Projection::exact().reference_relaxation();
+    assert!(rate > 0.0);
+    let line = format!("reference_relaxation = {rate:?}");
+    let s = base();
+    assert!(!s.to_toml().contains("reference_relaxation"));
+    assert!(
+        s.resolved().to_toml().contains(&line),
+        "{}",
+        s.resolved().to_toml()
+    );
+    let set = Scene::from_toml_str_with(
+        BASE,
+        &["numerics.ppe.projection={kind=\"exact\",density_reference=\"lattice\"}".into()],
+        None,
+    )
+    .unwrap();
+    assert!(set
+        .resolved()
+        .to_toml()
+        .contains("reference_relaxation = 0.0"));
+}
+
 #[test]
 fn unknown_keys_are_errors_naming_the_key() {
     for (text, key) in [

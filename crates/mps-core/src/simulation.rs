@@ -163,7 +163,7 @@ pub struct Simulation {
     /// empty for the lattice's n0.
     reference_number_density: Vec<f64>,
     /// The reference at the start of the run, which the shifts' part
-    /// relaxes back to (§4.4); empty unless `reference_relaxation` > 0.
+    /// relaxes back to (§4.4); empty unless it relaxes (a rate > 0).
     start_reference_number_density: Vec<f64>,
     initial_projection_removed: Option<f64>,
 }
@@ -232,13 +232,7 @@ impl Simulation {
     /// The rate, 1/s, at which the shifts' part of the reference relaxes
     /// (§4.4); 0 when it does not.
     pub(crate) fn reference_relaxation(&self) -> f64 {
-        match self.config.ppe.projection {
-            crate::config::ppe::Projection::Exact {
-                reference_relaxation,
-                ..
-            } => reference_relaxation,
-            _ => 0.0,
-        }
+        self.config.ppe.projection.reference_relaxation()
     }
 
     /// The options.

@@ -14,14 +14,15 @@ const L0: f64 = 0.02;
 /// The exact projection with advective shifting, the initial projection
 /// and the density term measured from the start's own number density and
 /// the shifts' changes of it (docs/method.md §3.8, §4.4, §6; [`sloshing`]
-/// starts denser than the lattice, so that reference is part of the state).
+/// starts denser than the lattice, so that reference is part of the state),
+/// relaxing at the default rate.
 fn config_consistent() -> SolverConfig {
-    config_relaxed(0.0)
+    config_relaxed(None)
 }
 
 /// [`config_consistent`] with the shifts' part of the reference relaxing at
-/// `rate` (method §4.4).
-fn config_relaxed(rate: f64) -> SolverConfig {
+/// `rate` (method §4.4; None: the default rate).
+fn config_relaxed(rate: Option<f64>) -> SolverConfig {
     let mut cfg = config(true);
     cfg.ppe.projection = Projection::Exact {
         stabilisation: 0.05,
@@ -128,16 +129,16 @@ fn a_restored_simulation_of_the_exact_projection_with_shifting_steps_on_bit_for_
 
 #[test]
 fn a_restored_simulation_whose_reference_relaxes_steps_on_bit_for_bit() {
-    restored_steps_on_bit_for_bit(|| config_relaxed(20.0));
+    restored_steps_on_bit_for_bit(|| config_relaxed(Some(20.0)));
 }
 
 /// A state without the start's reference cannot relax towards it: named,
 /// not a panic at the first step.
 #[test]
 fn a_state_of_a_run_that_did_not_relax_is_refused_by_a_relaxing_config() {
-    let mut sim = Simulation::new(sloshing(), config_relaxed(0.0)).unwrap();
+    let mut sim = Simulation::new(sloshing(), config_relaxed(Some(0.0))).unwrap();
     steps(&mut sim, 2);
-    let Err(err) = Simulation::from_state(sim.state(), config_relaxed(20.0)) else {
+    let Err(err) = Simulation::from_state(sim.state(), config_relaxed(Some(20.0))) else {
         panic!("a state without start references is refused");
     };
     assert_eq!(err.field, "ppe.projection.reference_relaxation");

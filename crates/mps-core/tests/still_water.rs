@@ -396,7 +396,7 @@ fn config_with_relaxed_reference(l0: f64, reference: DensityReference, rate: f64
     cfg.ppe.projection = Projection::Exact {
         stabilisation: 0.05,
         density_reference: reference,
-        reference_relaxation: rate,
+        reference_relaxation: Some(rate),
         density_excess: Default::default(),
         stabilisation_operator: Default::default(),
     };

@@ -405,7 +405,7 @@ mod tests {
         cfg.ppe.projection = Projection::Exact {
             stabilisation: 0.0,
             density_reference: Default::default(),
-            reference_relaxation: 0.0,
+            reference_relaxation: None,
             density_excess: Default::default(),
             stabilisation_operator: Default::default(),
         };
@@ -419,7 +419,7 @@ mod tests {
             cfg.ppe.projection = Projection::Exact {
                 stabilisation: 0.05,
                 density_reference: reference,
-                reference_relaxation: rate,
+                reference_relaxation: Some(rate),
                 density_excess: Default::default(),
                 stabilisation_operator: Default::default(),
             };
@@ -428,6 +428,35 @@ mod tests {
                 Err("ppe.projection.reference_relaxation".into()),
                 "{reference:?} at {rate} /s"
             );
+        }
+        // Unset, the rate is the default with the reference that follows
+        // the shifts and 0 with the others, which it is not refused with.
+        for (reference, rate) in [
+            (
+                DensityReference::InitialAndShifts,
+                ppe::DEFAULT_REFERENCE_RELAXATION,
+            ),
+            (DensityReference::Initial, 0.0),
+            (DensityReference::Lattice, 0.0),
+        ] {
+            cfg.ppe.projection = Projection::Exact {
+                stabilisation: 0.05,
+                density_reference: reference,
+                reference_relaxation: None,
+                density_excess: Default::default(),
+                stabilisation_operator: Default::default(),
+            };
+            assert_eq!(field(&cfg), Ok(()), "{reference:?}");
+            assert_eq!(cfg.ppe.projection.reference_relaxation(), rate);
+            let resolved = cfg.ppe.projection.resolved();
+            assert_eq!(resolved.reference_relaxation(), rate);
+            assert!(matches!(
+                resolved,
+                Projection::Exact {
+                    reference_relaxation: Some(_),
+                    ..
+                }
+            ));
         }
     }
 

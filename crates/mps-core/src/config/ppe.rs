@@ -89,10 +89,12 @@ pub enum Projection {
         density_reference: DensityReference,
         /// Rate, 1/s, at which the shifts' part of the
         /// `"initial_and_shifts"` reference decays back to the start's
-        /// (method §4.4): bounds how far the reference can wander. Default
-        /// 0, never.
-        #[serde(default)]
-        reference_relaxation: f64,
+        /// (method §4.4): bounds how far the reference can wander. 0 never.
+        /// Unset: [`DEFAULT_REFERENCE_RELAXATION`] with that reference, 0
+        /// with the others ([`Projection::reference_relaxation`]); a
+        /// resolved scene writes the rate out.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reference_relaxation: Option<f64>,
         /// Which excess over that reference the term expands (method §4.4).
         /// Default each particle's own.
         #[serde(default)]
@@ -163,15 +165,61 @@ fn default_stabilisation() -> f64 {
     0.05
 }
 
+/// The rate, 1/s, at which the `"initial_and_shifts"` reference relaxes
+/// unless set (method §4.4). Chosen over 0 and 1/s on the figures of §7.7:
+/// the only one of the three whose wave height has an observed order.
+pub const DEFAULT_REFERENCE_RELAXATION: f64 = 4.0;
+
 impl Projection {
     /// [`Projection::Exact`] with the default ε.
     pub fn exact() -> Self {
         Projection::Exact {
             stabilisation: default_stabilisation(),
             density_reference: DensityReference::default(),
-            reference_relaxation: 0.0,
+            reference_relaxation: None,
             density_excess: DensityExcess::default(),
             stabilisation_operator: StabilisationOperator::default(),
+        }
+    }
+
+    /// The rate, 1/s, at which the shifts' part of the density reference
+    /// relaxes (method §4.4): the set one, else
+    /// [`DEFAULT_REFERENCE_RELAXATION`] with `"initial_and_shifts"`; 0 for
+    /// the approximate projection and the other references.
+    pub fn reference_relaxation(&self) -> f64 {
+        match *self {
+            Projection::Exact {
+                reference_relaxation: Some(rate),
+                ..
+            } => rate,
+            Projection::Exact {
+                density_reference: DensityReference::InitialAndShifts,
+                reference_relaxation: None,
+                ..
+            } => DEFAULT_REFERENCE_RELAXATION,
+            _ => 0.0,
+        }
+    }
+
+    /// The projection with its relaxation rate written out, as a run
+    /// records it.
+    pub fn resolved(self) -> Self {
+        let rate = self.reference_relaxation();
+        match self {
+            Projection::Exact {
+                stabilisation,
+                density_reference,
+                density_excess,
+                stabilisation_operator,
+                ..
+            } => Projection::Exact {
+                stabilisation,
+                density_reference,
+                reference_relaxation: Some(rate),
+                density_excess,
+                stabilisation_operator,
+            },
+            approximate => approximate,
         }
     }
 }
@@ -258,36 +306,39 @@ impl SourceTerm {
 impl Projection {
     /// Checks ε and the reference's relaxation of the exact projection.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if let Projection::Exact {
+        let Projection::Exact {
             stabilisation,
             density_reference,
             reference_relaxation,
             ..
         } = *self
-        {
-            if !(stabilisation > 0.0 && stabilisation <= 1.0) {
-                return Err(ConfigError::new(
-                    "stabilisation",
-                    format!("must be in (0, 1], got {stabilisation}; 0.05 is the default"),
-                ));
-            }
-            if !(reference_relaxation.is_finite() && reference_relaxation >= 0.0) {
-                return Err(ConfigError::new(
-                    "reference_relaxation",
-                    format!("must be finite and >= 0 (1/s), got {reference_relaxation}"),
-                ));
-            }
-            if reference_relaxation > 0.0 && density_reference != DensityReference::InitialAndShifts
-            {
-                return Err(ConfigError::new(
-                    "reference_relaxation",
-                    format!(
-                        "relaxes the shifts' part of the \"initial_and_shifts\" reference; \
-                         with density_reference = \"{}\" set it to 0",
-                        format!("{density_reference:?}").to_lowercase()
-                    ),
-                ));
-            }
+        else {
+            return Ok(());
+        };
+        if !(stabilisation > 0.0 && stabilisation <= 1.0) {
+            return Err(ConfigError::new(
+                "stabilisation",
+                format!("must be in (0, 1], got {stabilisation}; 0.05 is the default"),
+            ));
+        }
+        let Some(rate) = reference_relaxation else {
+            return Ok(());
+        };
+        if !(rate.is_finite() && rate >= 0.0) {
+            return Err(ConfigError::new(
+                "reference_relaxation",
+                format!("must be finite and >= 0 (1/s), got {rate}"),
+            ));
+        }
+        if rate > 0.0 && density_reference != DensityReference::InitialAndShifts {
+            return Err(ConfigError::new(
+                "reference_relaxation",
+                format!(
+                    "relaxes the shifts' part of the \"initial_and_shifts\" reference; \
+                     with density_reference = \"{}\" leave it unset or set it to 0",
+                    format!("{density_reference:?}").to_lowercase()
+                ),
+            ));
         }
         Ok(())
     }

@@ -968,20 +968,21 @@ fn write_index(
             s.push_str(text);
         }
     }
-    s.push_str(
+    s.push_str(&format!(
         "## Tuned coefficients, in plain words\n\n\
          - Scheme: the solver's default, the consistent scheme of docs/method.md §7.7, everywhere unless a page says otherwise: the exact projection (§4) \
-         with the mixed source of Tanaka & Masunaga (2010), γ = 0.2 (the density term measured from each particle's start and its shifts, §4.4), \
+         with the mixed source of Tanaka & Masunaga (2010), γ = 0.2 (the density term measured from each particle's start and its shifts, the shifts' part relaxing back at a = {} /s, §4.4, chosen on the scheme page), \
          stabilisation ε = 0.05, negative pressures kept; advective shifting A = 0.1 (§3.8, chosen on the channel, scheme page); a solitary wave starts as \
          Serre's wave on stretched columns with its divergence-free velocity, projected once (§6). The paper's scheme (the approximate projection with the \
          number-density source of §3.3, negative pressures clamped, the first-order wave on the lattice) runs where a page sets it beside the default, \
-         and in the 3 m run-up tank, the paper's reproduction. No relaxation factor and no artificial compressibility.\n\
+         and in the 3 m run-up tank, the paper's reproduction. No relaxation factor in the pressure solve and no artificial compressibility.\n\
          - Collision: Koshizuka et al. (1998), distance 0.5 l0, restitution 0.2 (literature values, not tuned).\n\
          - Free surface: β = 0.97 (docs/method.md §3.2) where the approximate projection flags the surface; the exact projection flags none (§4).\n\
          - Kernel and radii: quartic spline (the paper's), r_e = 3.1 l0 for every operator (the paper gives no r_e; 2.5, 3.1 and 4.0 and the classic kernel are compared in the speed–accuracy page).\n\
          - Time step: Courant number 0.1 (docs/method.md §3.6). PPE: CG preconditioned by smoothed-aggregation multigrid (one V(1,1) cycle) to a relative residual of 1e-8.\n\
          - Eddy viscosity ν_t = 0.002 m²/s where a run says so (the paper's value for its channel case); otherwise inviscid.\n",
-    );
+        crate::report::sig(mps_core::Projection::exact().reference_relaxation(), 2),
+    ));
     crate::report::write_page(&suite.page("index.md"), &s)?;
     Ok(())
 }

@@ -43,10 +43,14 @@ pub fn paper() -> Vec<String> {
 /// The ingredients the consistent scheme, the solver's default, adds to
 /// the exact projection: (name, the override that takes it out). Taking
 /// one out is a row of the ablation.
-pub const INGREDIENTS: [(&str, &str); 5] = [
+pub const INGREDIENTS: [(&str, &str); 6] = [
     (
         "advective shifting (§3.8)",
         "numerics.shifting={kind=\"none\"}",
+    ),
+    (
+        "relaxation of the density reference (§4.4)",
+        "numerics.ppe.projection={kind=\"exact\",reference_relaxation=0.0}",
     ),
     (
         "initial projection (§6)",
@@ -362,12 +366,12 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
     let mut page = format!(
         "# The consistent scheme ({} profile)\n\n\
          Three schemes (docs/method.md §3.8, §4, §6) at h/l0 = {}, {}, {}: the paper's approximate \
-         projection, the exact projection, and the exact projection with five ingredients: \
-         advective particle shifting (A = {}), a projection of the initial velocity, and an initial \
-         state that is the solitary wave: stretched columns, Serre's sech² profile and its \
-         divergence-free velocity. The last is the solver's default (its exact projection measures \
-         the density term from the start's and the shifts' number density, docs/method.md §4.4); \
-         this page is the evidence for it.\n\n\
+         projection, the exact projection, and the exact projection with six ingredients: \
+         advective particle shifting (A = {}), a density term measured from the start's and the \
+         shifts' number density with the shifts' part relaxing back at {} /s (docs/method.md \
+         §4.4), a projection of the initial velocity, and an initial state that is the solitary \
+         wave: stretched columns, Serre's sech² profile and its divergence-free velocity. The last \
+         is the solver's default; this page is the evidence for it.\n\n\
          Still water: `still_water.toml` for {} s (the exact and paper schemes at the two coarser \
          spacings only). Channel: `solitary_channel.toml`, 11 m with the crest at x0 = 3.3 m, so \
          that Serre's wider wave is whole (every scheme runs it), H/h = 0.4, inviscid, 1 s. The \
@@ -382,7 +386,13 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
         sig(n[0], 3),
         sig(n[1], 3),
         sig(n[2], 3),
-        sig(mps_core::Shifting::advective().parameters().map_or(0.0, |p| p.0), 2),
+        sig(
+            mps_core::Shifting::advective()
+                .parameters()
+                .map_or(0.0, |p| p.0),
+            2
+        ),
+        sig(mps_core::Projection::exact().reference_relaxation(), 2),
         r.still_end,
         solitary::FIT_WINDOW,
     );
