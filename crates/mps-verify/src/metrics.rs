@@ -434,7 +434,34 @@ pub struct GridConvergence {
 /// As [`observed_order`], and [`MetricError::Diverging`] when p ≤ 0 (the
 /// differences grow under refinement: no extrapolation, no GCI).
 pub fn grid_convergence(values: &[f64; 3], ratio: f64) -> Result<GridConvergence, MetricError> {
-    let order = observed_order(values[0], values[1], values[2], ratio)?;
+    grid_convergence_unequal(values, ratio, ratio)
+}
+
+/// [`grid_convergence`] on the refinement ratios r32 = h_coarse / h_medium
+/// and r21 = h_medium / h_fine: the order by [`observed_order_general`]
+/// (by [`observed_order`] when they are equal), the extrapolation and GCI
+/// from the two finer grids with r21 (Celik et al. 2008, eqs. 3–6).
+///
+/// # Errors
+/// As [`observed_order_general`], and [`MetricError::Diverging`] when
+/// p ≤ 0.
+pub fn grid_convergence_unequal(
+    values: &[f64; 3],
+    ratio_coarse_medium: f64,
+    ratio_medium_fine: f64,
+) -> Result<GridConvergence, MetricError> {
+    let ratio = ratio_medium_fine;
+    let order = if ratio_coarse_medium == ratio_medium_fine {
+        observed_order(values[0], values[1], values[2], ratio)?
+    } else {
+        observed_order_general(
+            values[0],
+            values[1],
+            values[2],
+            ratio_coarse_medium,
+            ratio_medium_fine,
+        )?
+    };
     if order <= 0.0 {
         return Err(MetricError::Diverging { order });
     }
@@ -754,6 +781,17 @@ mod tests {
         let gci = gci_fine(m, f, 2.0, 2.0, GCI_SAFETY_FACTOR_THREE_GRIDS);
         let expected = 1.25 * 0.005 / 1.005;
         assert!(close(gci, expected, 1e-14), "{gci} vs {expected}");
+    }
+
+    #[test]
+    fn grid_convergence_on_unequal_ratios_finds_the_order_and_limit_of_exact_data() {
+        // f = 1 + 3 h^1.5 at h = 1/10, 1/14, 1/20 (ratios 1.4 and 10/7).
+        let f = |n: f64| 1.0 + 3.0 * (1.0 / n).powf(1.5);
+        let g = grid_convergence_unequal(&[f(10.0), f(14.0), f(20.0)], 1.4, 20.0 / 14.0).unwrap();
+        assert!((g.order - 1.5).abs() < 1e-9, "{}", g.order);
+        assert!((g.extrapolated - 1.0).abs() < 1e-9, "{}", g.extrapolated);
+        let equal = grid_convergence_unequal(&[17.0, 5.0, 2.0], 2.0, 2.0).unwrap();
+        assert_eq!(equal, grid_convergence(&[17.0, 5.0, 2.0], 2.0).unwrap());
     }
 
     #[test]

@@ -95,6 +95,20 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
     assert!(get("dam_break.front_rmse_z") < 0.3);
     assert_eq!(get("dam_break.front_points"), 14.0);
 
+    // The consistent scheme's errors fall over the scheme page's three
+    // spacings (h/l0 = 10, 14, 20): the still-water bed pressure against
+    // ρ g h and the channel's celerity against sqrt(g (h + H)).
+    for quantity in ["still_pressure", "celerity"] {
+        let error = |k: usize| (get(&format!("scheme.consistent.{quantity}.value{k}")) - 1.0).abs();
+        assert!(
+            error(0) > error(1) && error(1) > error(2),
+            "{quantity}: errors {} {} {}",
+            error(0),
+            error(1),
+            error(2)
+        );
+    }
+
     insta::assert_snapshot!("quick_headlines", h.render());
     let _ = std::fs::remove_dir_all(&root);
 }

@@ -92,9 +92,10 @@ pub struct ConvergenceResult {
     pub finest_channel: Outcome,
 }
 
-/// The study of three values (coarse to fine) on a constant `ratio`;
-/// differences below `noise` are not resolved.
-pub fn estimate(values: &[Option<f64>], ratio: f64, noise: Option<f64>) -> Estimate {
+/// The study of three values (coarse to fine) on the refinement `ratios`
+/// (coarse / medium, medium / fine spacing); differences below `noise` are
+/// not resolved.
+pub fn estimate(values: &[Option<f64>], ratios: [f64; 2], noise: Option<f64>) -> Estimate {
     let (Some(a), Some(b), Some(c)) = (values[0], values[1], values[2]) else {
         return Estimate::Missing;
     };
@@ -105,7 +106,7 @@ pub fn estimate(values: &[Option<f64>], ratio: f64, noise: Option<f64>) -> Estim
             spread: noise.unwrap_or(0.0),
         };
     }
-    match grid_convergence(&[a, b, c], ratio) {
+    match metrics::grid_convergence_unequal(&[a, b, c], ratios[0], ratios[1]) {
         Ok(g) => Estimate::Converged(g),
         Err(e) => Estimate::Failed(e),
     }
@@ -211,7 +212,7 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         .zip(values)
         .zip(noises)
         .map(|(((name, unit), values), noise)| Quantity {
-            estimate: estimate(&values, ratio, noise),
+            estimate: estimate(&values, [ratio, ratio], noise),
             name,
             unit,
             values,
@@ -420,7 +421,7 @@ mod tests {
     #[test]
     fn second_order_data_converges() {
         // f(h) = 1 + h², h = 4, 2, 1.
-        let e = estimate(&[Some(17.0), Some(5.0), Some(2.0)], 2.0, None);
+        let e = estimate(&[Some(17.0), Some(5.0), Some(2.0)], [2.0, 2.0], None);
         let Estimate::Converged(g) = e else {
             panic!("{e:?}")
         };
@@ -433,7 +434,7 @@ mod tests {
         // The quick profile's run-up values at 0.05, 0.035, 0.025 m.
         let e = estimate(
             &[Some(0.8903), Some(0.8942), Some(0.9732)],
-            0.05 / 0.035,
+            [0.05 / 0.035; 2],
             None,
         );
         assert!(
@@ -445,7 +446,7 @@ mod tests {
 
     #[test]
     fn differences_below_the_round_off_spread_are_not_resolved() {
-        let e = estimate(&[Some(1.0), Some(1.25), Some(1.375)], 2.0, Some(0.5));
+        let e = estimate(&[Some(1.0), Some(1.25), Some(1.375)], [2.0, 2.0], Some(0.5));
         assert_eq!(
             e,
             Estimate::BelowRoundOff {
@@ -459,17 +460,17 @@ mod tests {
             "{cell}"
         );
         // With a smaller spread the same values converge at first order.
-        let e = estimate(&[Some(1.0), Some(1.25), Some(1.375)], 2.0, Some(0.1));
+        let e = estimate(&[Some(1.0), Some(1.25), Some(1.375)], [2.0, 2.0], Some(0.1));
         assert!(matches!(e, Estimate::Converged(g) if (g.order - 1.0).abs() < 1e-12));
     }
 
     #[test]
     fn a_stopped_run_or_an_oscillation_gives_no_order() {
         assert_eq!(
-            estimate(&[Some(1.0), None, Some(1.0)], 2.0, None),
+            estimate(&[Some(1.0), None, Some(1.0)], [2.0, 2.0], None),
             Estimate::Missing
         );
-        let e = estimate(&[Some(1.0), Some(0.9), Some(0.95)], 2.0, None);
+        let e = estimate(&[Some(1.0), Some(0.9), Some(0.95)], [2.0, 2.0], None);
         assert_eq!(estimate_cells(&e, "h").0, "none (oscillatory)");
     }
 }

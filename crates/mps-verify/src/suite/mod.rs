@@ -104,7 +104,9 @@ pub struct Profile {
     pub long_still_end: f64,
     /// Spacing of the dam break, m.
     pub dam_break_spacing: f64,
-    /// The scheme study's h / l0, coarse to fine, constant ratio.
+    /// The scheme study's h / l0, coarse to fine: whole numbers, so that
+    /// still water's lattice rows fill the depth h exactly (a row at
+    /// k l0 ≤ h; at h/l0 = 14.1 the water stood 1 % short of h).
     pub scheme_per_depth: Vec<f64>,
     /// The scheme study's still-water end time, s.
     pub scheme_still_end: f64,
@@ -163,7 +165,7 @@ impl Profile {
             long_still_end: 5.0,
             // 10 × 20 particles in the column.
             dam_break_spacing: 0.0146,
-            scheme_per_depth: vec![10.0, 10.0 * 2f64.sqrt(), 20.0],
+            scheme_per_depth: vec![10.0, 14.0, 20.0],
             scheme_still_end: 4.0,
         }
     }

@@ -362,7 +362,7 @@ fn cell(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
 /// Writes `scheme.md`; adds the headlines.
 pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Result<PageSummary> {
     let n = &r.per_depth;
-    let ratio = n[1] / n[0];
+    let ratios = [n[1] / n[0], n[2] / n[1]];
     let mut page = format!(
         "# The consistent scheme ({} profile)\n\n\
          Three schemes (docs/method.md §3.8, §4, §6) at h/l0 = {}, {}, {}: the paper's approximate \
@@ -489,7 +489,7 @@ pub fn render(r: &SchemeResult, suite: &Suite, h: &mut Headlines) -> anyhow::Res
             .iter()
             .zip(quantities)
         {
-            let (p, ex, gci) = estimate_cells(&estimate(&values, ratio, None), "");
+            let (p, ex, gci) = estimate_cells(&estimate(&values, ratios, None), "");
             let cells: Vec<String> = values.iter().map(|v| cell(*v, |v| sig(v, 4))).collect();
             for (k, c) in cells.iter().enumerate() {
                 h.text(&format!("scheme.{}.{key}.value{k}", s.tag), c.clone());
