@@ -69,8 +69,8 @@ pub struct Cost {
 pub struct ConvergenceResult {
     /// Spacings, coarse to fine, m.
     pub spacings: Vec<f64>,
-    /// Their constant ratio.
-    pub ratio: f64,
+    /// Their ratios, coarse / medium and medium / fine.
+    pub ratios: [f64; 2],
     /// Run-up R/h, crest x and crest height.
     pub quantities: Vec<Quantity>,
     /// Cost per spacing.
@@ -165,7 +165,7 @@ fn crest_at_1s(c: &Outcome) -> Option<(f64, f64)> {
 pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<ConvergenceResult> {
     let sp = suite.profile.convergence_spacings.clone();
     anyhow::ensure!(sp.len() == 3, "the convergence study needs three spacings");
-    let ratio = sp[0] / sp[1];
+    let ratios = [sp[0] / sp[1], sp[1] / sp[2]];
     let spread = runup.round_off_spread(STUDY_RATIO);
     let mut values: [Vec<Option<f64>>; 3] = Default::default();
     let mut costs = Vec::new();
@@ -212,7 +212,7 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
         .zip(values)
         .zip(noises)
         .map(|(((name, unit), values), noise)| Quantity {
-            estimate: estimate(&values, [ratio, ratio], noise),
+            estimate: estimate(&values, ratios, noise),
             name,
             unit,
             values,
@@ -222,7 +222,7 @@ pub fn compute(suite: &mut Suite, runup: &RunupResult) -> anyhow::Result<Converg
     let (depth, height, x0, g) = solitary::wave_of(&scene)?;
     Ok(ConvergenceResult {
         spacings: sp,
-        ratio,
+        ratios,
         quantities,
         costs,
         lab_runup: RunupData::embedded().single_at(STUDY_RATIO)?,
@@ -271,15 +271,15 @@ pub fn render(
     let sp = &r.spacings;
     let mut page = String::from("# Convergence\n\n");
     page.push_str(&format!(
-        "**Compared:** the same observables at spacings {} m (ratio {}): the maximum run-up at H/h = {STUDY_RATIO} \
+        "**Compared:** the same observables at spacings {} m (ratios {}): the maximum run-up at H/h = {STUDY_RATIO} \
          in the long tank (docs/method.md §7.5; laboratory R/h = {}) and the channel wave at t = 1 s, as the position x0 and height A of the sech² wave fitted to its \
          surface (docs/method.md §8.5; theory: x0 = {} m, A = {} m). \
-         Observed order p = ln((f1 − f2)/(f2 − f3)) / ln r; Richardson estimate f3 + (f3 − f2)/(r^p − 1); \
+         Observed order p = ln((f1 − f2)/(f2 − f3)) / ln r on a constant ratio r (on two ratios, the p of Celik et al. 2008, eqs. 3–4); Richardson estimate f3 + (f3 − f2)/(r^p − 1), r the finer ratio; \
          GCI of the finest grid with Fs = 1.25 (Roache 1998; Celik et al. 2008; docs/method.md §9). The solver's default scheme (docs/method.md §7.7), otherwise as in the run-up and channel pages. \
          A single run is uncertain by its round-off spread (run-up page: R/h from three PPE solver variants in the long tank with the \
          default scheme, the runs of this study); {}\n\n",
         sp.iter().map(|s| sig(*s, 3)).collect::<Vec<_>>().join(", "),
-        sig(r.ratio, 3),
+        r.ratios.iter().map(|v| sig(*v, 3)).collect::<Vec<_>>().join(", "),
         r.lab_runup,
         sig(r.theory_x, 4),
         r.height,

@@ -94,7 +94,7 @@ pub struct Profile {
     pub still_per_depth: f64,
     /// Still water: end time, s (averages over its second half).
     pub still_end: f64,
-    /// Convergence spacings, coarse to fine, constant ratio, m.
+    /// Convergence spacings, coarse to fine, m.
     pub convergence_spacings: Vec<f64>,
     /// Spacings of the speed–accuracy study, m.
     pub tradeoff_spacings: Vec<f64>,
@@ -159,8 +159,10 @@ impl Profile {
             long_channel_variants: 1,
             still_per_depth: 10.0,
             still_end: 2.0,
-            convergence_spacings: vec![0.05, 0.05 / 2f64.sqrt(), 0.025],
-            tradeoff_spacings: vec![0.05, 0.05 / 2f64.sqrt()],
+            // h/l0 = 10, 14, 20 (h = 0.5 m): whole numbers, as the scheme
+            // study's.
+            convergence_spacings: vec![0.05, 0.5 / 14.0, 0.025],
+            tradeoff_spacings: vec![0.05, 0.5 / 14.0],
             tradeoff_base: 0.05,
             long_still_end: 5.0,
             // 10 × 20 particles in the column.
