@@ -97,8 +97,11 @@ fn quick_profile_writes_every_page_and_pins_its_numbers() {
 
     // The consistent scheme's errors fall over the scheme page's three
     // spacings (h/l0 = 10, 14, 20): the still-water bed pressure against
-    // ρ g h and the channel's celerity against sqrt(g (h + H)).
-    for quantity in ["still_pressure", "celerity"] {
+    // ρ g h [2.79, 2.07, 1.17 %] and the wave's height at 1 s against H
+    // [0.51, 0.26, 0.18 %]. The celerity's does not [+1.16, +1.23, +1.15 %
+    // of sqrt(g (h + H))], so it is pinned by the snapshot, not asserted
+    // (method §7.7).
+    for quantity in ["still_pressure", "crest_height"] {
         let error = |k: usize| (get(&format!("scheme.consistent.{quantity}.value{k}")) - 1.0).abs();
         assert!(
             error(0) > error(1) && error(1) > error(2),

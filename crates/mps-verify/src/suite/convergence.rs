@@ -11,7 +11,7 @@ use super::runup::{self, RunupResult, STUDY_RATIO};
 use super::{
     scenes, solitary, Headlines, Outcome, PageSummary, Profile, RunSpec, Suite, SOLVER_VARIANTS,
 };
-use crate::metrics::{self, grid_convergence, GridConvergence, MetricError};
+use crate::metrics::{self, GridConvergence, MetricError};
 use crate::plot::{self, Axes, Series};
 use crate::reference::RunupData;
 use crate::report::{pct, sig, Table};
