@@ -427,29 +427,21 @@ pub struct GridConvergence {
     pub gci: f64,
 }
 
-/// [`observed_order`], [`richardson_extrapolate`] and [`gci_fine`] of
-/// three values (coarse, medium, fine) on a constant refinement ratio.
+/// [`observed_order`], [`richardson_extrapolate`] and [`gci_fine`] of three
+/// values (coarse, medium, fine) on the refinement `ratios` r32 = h_coarse /
+/// h_medium and r21 = h_medium / h_fine. The order is [`observed_order`]'s
+/// closed form when the two are equal, else [`observed_order_general`]'s;
+/// the extrapolation and GCI use the two finer grids and r21 (Celik et al.
+/// 2008, eqs. 3–6).
 ///
 /// # Errors
-/// As [`observed_order`], and [`MetricError::Diverging`] when p ≤ 0 (the
-/// differences grow under refinement: no extrapolation, no GCI).
-pub fn grid_convergence(values: &[f64; 3], ratio: f64) -> Result<GridConvergence, MetricError> {
-    grid_convergence_unequal(values, ratio, ratio)
-}
-
-/// [`grid_convergence`] on the refinement ratios r32 = h_coarse / h_medium
-/// and r21 = h_medium / h_fine: the order by [`observed_order_general`]
-/// (by [`observed_order`] when they are equal), the extrapolation and GCI
-/// from the two finer grids with r21 (Celik et al. 2008, eqs. 3–6).
-///
-/// # Errors
-/// As [`observed_order_general`], and [`MetricError::Diverging`] when
-/// p ≤ 0.
-pub fn grid_convergence_unequal(
+/// As [`observed_order_general`], and [`MetricError::Diverging`] when p ≤ 0
+/// (the differences grow under refinement: no extrapolation, no GCI).
+pub fn grid_convergence(
     values: &[f64; 3],
-    ratio_coarse_medium: f64,
-    ratio_medium_fine: f64,
+    ratios: [f64; 2],
 ) -> Result<GridConvergence, MetricError> {
+    let [ratio_coarse_medium, ratio_medium_fine] = ratios;
     let ratio = ratio_medium_fine;
     let order = if ratio_coarse_medium == ratio_medium_fine {
         observed_order(values[0], values[1], values[2], ratio)?
@@ -787,17 +779,17 @@ mod tests {
     fn grid_convergence_on_unequal_ratios_finds_the_order_and_limit_of_exact_data() {
         // f = 1 + 3 h^1.5 at h = 1/10, 1/14, 1/20 (ratios 1.4 and 10/7).
         let f = |n: f64| 1.0 + 3.0 * (1.0 / n).powf(1.5);
-        let g = grid_convergence_unequal(&[f(10.0), f(14.0), f(20.0)], 1.4, 20.0 / 14.0).unwrap();
+        let g = grid_convergence(&[f(10.0), f(14.0), f(20.0)], [1.4, 20.0 / 14.0]).unwrap();
         assert!((g.order - 1.5).abs() < 1e-9, "{}", g.order);
         assert!((g.extrapolated - 1.0).abs() < 1e-9, "{}", g.extrapolated);
-        let equal = grid_convergence_unequal(&[17.0, 5.0, 2.0], 2.0, 2.0).unwrap();
-        assert_eq!(equal, grid_convergence(&[17.0, 5.0, 2.0], 2.0).unwrap());
+        let equal = grid_convergence(&[17.0, 5.0, 2.0], [2.0, 2.0]).unwrap();
+        assert_eq!(equal.order, observed_order(17.0, 5.0, 2.0, 2.0).unwrap());
     }
 
     #[test]
     fn grid_convergence_of_second_order_data_gives_p_2_and_the_limit() {
         // f(h) = 1 + h², h = 4, 2, 1.
-        let g = grid_convergence(&[17.0, 5.0, 2.0], 2.0).unwrap();
+        let g = grid_convergence(&[17.0, 5.0, 2.0], [2.0, 2.0]).unwrap();
         assert!(close(g.order, 2.0, 1e-12));
         assert!(close(g.extrapolated, 1.0, 1e-12));
         assert!(close(g.gci, 1.25 * 1.5 / 3.0, 1e-12), "{g:?}");
@@ -806,14 +798,14 @@ mod tests {
     #[test]
     fn growing_differences_are_diverging_and_sign_changes_oscillatory() {
         // The quick profile's run-up values at 0.05, 0.035, 0.025 m.
-        let e = grid_convergence(&[0.8903, 0.8942, 0.9732], 0.05 / 0.035).unwrap_err();
+        let e = grid_convergence(&[0.8903, 0.8942, 0.9732], [0.05 / 0.035; 2]).unwrap_err();
         assert!(
             matches!(e, MetricError::Diverging { order } if order < 0.0),
             "{e}"
         );
         assert!(e.to_string().starts_with("diverging"), "{e}");
         assert!(matches!(
-            grid_convergence(&[1.0, 0.9, 0.95], 2.0),
+            grid_convergence(&[1.0, 0.9, 0.95], [2.0, 2.0]),
             Err(MetricError::Oscillatory { .. })
         ));
     }

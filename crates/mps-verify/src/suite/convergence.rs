@@ -106,7 +106,7 @@ pub fn estimate(values: &[Option<f64>], ratios: [f64; 2], noise: Option<f64>) ->
             spread: noise.unwrap_or(0.0),
         };
     }
-    match metrics::grid_convergence_unequal(&[a, b, c], ratios[0], ratios[1]) {
+    match metrics::grid_convergence(&[a, b, c], ratios) {
         Ok(g) => Estimate::Converged(g),
         Err(e) => Estimate::Failed(e),
     }
