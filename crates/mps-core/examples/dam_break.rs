@@ -23,7 +23,8 @@
 //! steps done, µs per particle-step (wall time of `Simulation::step` ÷
 //! particles × steps), the PPE solve's share of it (and the AMG setup's
 //! share), iterations per solve, the other load on the machine, and how the
-//! run ended (a step error is printed, not hidden).
+//! run ended (a step error is printed, not hidden), and a hash of the final
+//! state's bits (equal hashes: the same results, bit for bit).
 
 mod support;
 use clap::{Parser, ValueEnum};
@@ -33,7 +34,7 @@ use mps_core::{
     Bounds, Kernel, LinearSolver, Particles, Radii, Simulation, SolverConfig, TimeStep, Vec2,
 };
 use std::time::{Duration, Instant};
-use support::{machine_busy_time, process_cpu_time};
+use support::{machine_busy_time, process_cpu_time, state_hash};
 
 /// The dam-break particles and solver options at spacing `l0` with Δt `dt`.
 fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme, reuse: usize) -> Simulation {
@@ -88,6 +89,7 @@ struct Row {
     max_iterations: usize,
     others: Option<Duration>,
     outcome: String,
+    hash: u64,
 }
 
 /// The run's solver choices.
@@ -119,6 +121,7 @@ fn run(l0: f64, dt: f64, end: f64, choice: Choice, threads: usize) -> Row {
             max_iterations: 0,
             others: None,
             outcome: "completed".into(),
+            hash: 0,
         };
         let n_steps = (end / dt).round() as usize;
         let (cpu0, busy0) = (process_cpu_time(), machine_busy_time());
@@ -138,6 +141,7 @@ fn run(l0: f64, dt: f64, end: f64, choice: Choice, threads: usize) -> Row {
                 }
             }
         }
+        row.hash = state_hash(&sim.particles);
         row.others = machine_busy_time()
             .zip(busy0)
             .zip(process_cpu_time().zip(cpu0))
@@ -211,9 +215,9 @@ fn main() {
     );
     println!(
         "| spacing m | Δt ms | scheme | preconditioner | particles | fluid | steps | µs/particle-step | \
-         ms/step | PPE solve % | AMG setup % | neighbours % | predict % | ppe_assembly % | correct % |          iterations/solve (max) | other load (cores) | outcome |"
+         ms/step | PPE solve % | AMG setup % | neighbours % | predict % | ppe_assembly % | correct % |          iterations/solve (max) | other load (cores) | outcome | state hash |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for &l0 in &spacings {
         // The pairs (l0, Δt) timed: 0.025 → 1.0 ms, 0.0125 → 0.5 ms, 0.005 → 0.2 ms.
         let dt = 0.04 * l0;
@@ -224,7 +228,7 @@ fn main() {
             let r = run(l0, dt, end, Choice { pre, scheme, reuse }, threads);
             let w = r.wall.as_secs_f64();
             println!(
-                "| {} | {:.2} | {:?} | {:?} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) | {:.2} | {} |",
+                "| {} | {:.2} | {:?} | {:?} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) | {:.2} | {} | {:016x} |",
                 r.l0,
                 dt * 1e3,
                 r.scheme,
@@ -244,6 +248,7 @@ fn main() {
                 r.max_iterations,
                 r.others.map_or(f64::NAN, |o| o.as_secs_f64() / w),
                 r.outcome,
+                r.hash,
             );
         }
     }

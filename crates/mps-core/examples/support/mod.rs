@@ -30,3 +30,19 @@ pub fn machine_busy_time() -> Option<Duration> {
     let busy = f[0] + f[1] + f[2] + f[5] + f[6] + f[7];
     Some(Duration::from_millis(10 * busy))
 }
+
+/// FNV-1a hash of the bits of every position, velocity and pressure: two
+/// runs with the same hash computed the same state, bit for bit (used to
+/// show that a speed-up changed no result).
+#[allow(dead_code)] // Not every example prints it.
+pub fn state_hash(p: &mps_core::Particles) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let words = p.pos.iter().chain(&p.vel).flat_map(|v| [v.x, v.y]);
+    for w in words.chain(p.pressure.iter().copied()) {
+        for b in w.to_bits().to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}

@@ -431,11 +431,11 @@ impl Hierarchy {
             let lv = &mut lo[k];
             let a = if k == 0 { a0 } else { &lv.a };
             let (b, s) = (&lv.b, &lv.smooth);
-            for_each_row(&mut lv.x, &mut lv.t, |i, xi, ti| {
-                let asb: f64 = a.entries(i).map(|(c, v)| v * (s[c] * b[c])).sum();
-                *xi = s[i] * b[i];
-                *ti = b[i] - asb;
-            });
+            // x = S b, then t = b − A x.
+            lv.x.par_iter_mut()
+                .zip(b.par_iter().zip(s.par_iter()))
+                .for_each(|(x, (b, s))| *x = s * b);
+            residual(a, b, &lv.x, &mut lv.t);
             lv.r.mul_vec(&lv.t, &mut hi[0].b);
         }
         // Coarsest.
@@ -457,11 +457,20 @@ impl Hierarchy {
             let (lo, hi) = self.levels.split_at_mut(k + 1);
             let lv = &mut lo[k];
             let (p, ap, s, xc) = (&lv.p, &lv.ap, &lv.smooth, &hi[0].x);
-            for_each_row(&mut lv.x, &mut lv.t, |i, xi, ti| {
-                let t = *ti - ap.row_dot(i, xc);
-                *xi += p.row_dot(i, xc) + s[i] * t;
-                *ti = t;
-            });
+            lv.x.par_chunks_mut(BLOCK)
+                .zip(lv.t.par_chunks_mut(BLOCK))
+                .enumerate()
+                .for_each(|(bk, (xs, ts))| {
+                    let o = bk * BLOCK;
+                    let (mut apx, mut px) = ([0.0; BLOCK], [0.0; BLOCK]);
+                    ap.rows_dot(o, xc, &mut apx[..xs.len()]);
+                    p.rows_dot(o, xc, &mut px[..xs.len()]);
+                    for (k, (xi, ti)) in xs.iter_mut().zip(ts.iter_mut()).enumerate() {
+                        let t = *ti - apx[k];
+                        *xi += px[k] + s[o + k] * t;
+                        *ti = t;
+                    }
+                });
         }
         z.copy_from_slice(&self.levels[0].x);
     }
@@ -500,25 +509,13 @@ impl Frozen {
     }
 }
 
-/// `f(i, x_i, t_i)` for every row i, in parallel over fixed blocks of rows.
-fn for_each_row(x: &mut [f64], t: &mut [f64], f: impl Fn(usize, &mut f64, &mut f64) + Sync) {
-    x.par_chunks_mut(BLOCK)
-        .zip(t.par_chunks_mut(BLOCK))
-        .enumerate()
-        .for_each(|(bk, (xo, to))| {
-            for (o, (xi, ti)) in xo.iter_mut().zip(to.iter_mut()).enumerate() {
-                f(bk * BLOCK + o, xi, ti);
-            }
-        });
-}
-
 /// t = b − A x, rows in parallel.
 fn residual(a: &CsrMatrix, b: &[f64], x: &[f64], t: &mut [f64]) {
     t.par_chunks_mut(BLOCK).enumerate().for_each(|(bk, out)| {
-        for (o, ti) in out.iter_mut().enumerate() {
-            let i = bk * BLOCK + o;
-            let ax = a.row_dot(i, x);
-            *ti = b[i] - ax;
+        let o = bk * BLOCK;
+        a.rows_dot(o, x, out);
+        for (k, ti) in out.iter_mut().enumerate() {
+            *ti = b[o + k] - *ti;
         }
     });
 }

@@ -54,13 +54,55 @@ impl CsrMatrix {
         c.iter().zip(v).map(|(&c, &v)| v * x[c as usize]).sum()
     }
 
+    /// `out[k]` = [`CsrMatrix::row_dot`]`(first + k, x)`, with the same bits.
+    ///
+    /// One row's sum is a chain of dependent additions, which waits on the
+    /// adder's latency. Four rows are summed side by side here, each still in
+    /// column order from −0.0 (where `Iterator::sum` starts), so the four
+    /// chains overlap and every sum keeps its bits. (Written out per row:
+    /// an array of rows indexed in the inner loop keeps its bounds checks
+    /// and was slower than one row at a time.)
+    #[inline]
+    pub fn rows_dot(&self, first: usize, x: &[f64], out: &mut [f64]) {
+        let mut quads = out.chunks_exact_mut(4);
+        let mut r = first;
+        for o in &mut quads {
+            let rows = [
+                self.row(r),
+                self.row(r + 1),
+                self.row(r + 2),
+                self.row(r + 3),
+            ];
+            let common = rows.iter().map(|e| e.0.len()).min().unwrap_or(0);
+            let (c0, v0) = (&rows[0].0[..common], &rows[0].1[..common]);
+            let (c1, v1) = (&rows[1].0[..common], &rows[1].1[..common]);
+            let (c2, v2) = (&rows[2].0[..common], &rows[2].1[..common]);
+            let (c3, v3) = (&rows[3].0[..common], &rows[3].1[..common]);
+            let mut acc = [-0.0f64; 4];
+            for k in 0..common {
+                acc[0] += v0[k] * x[c0[k] as usize];
+                acc[1] += v1[k] * x[c1[k] as usize];
+                acc[2] += v2[k] * x[c2[k] as usize];
+                acc[3] += v3[k] * x[c3[k] as usize];
+            }
+            for (l, (c, v)) in rows.iter().enumerate() {
+                for (&c, &v) in c[common..].iter().zip(&v[common..]) {
+                    acc[l] += v * x[c as usize];
+                }
+            }
+            o.copy_from_slice(&acc);
+            r += 4;
+        }
+        for (k, o) in quads.into_remainder().iter_mut().enumerate() {
+            *o = self.row_dot(r + k, x);
+        }
+    }
+
     /// y = A x, rows in parallel (each row sums in a fixed order).
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
-        y.par_chunks_mut(BLOCK).enumerate().for_each(|(b, out)| {
-            for (k, yi) in out.iter_mut().enumerate() {
-                *yi = self.row_dot(b * BLOCK + k, x);
-            }
-        });
+        y.par_chunks_mut(BLOCK)
+            .enumerate()
+            .for_each(|(b, out)| self.rows_dot(b * BLOCK, x, out));
     }
 
     /// Empties the matrix and sets it up for rows appended by

@@ -121,12 +121,11 @@ fn product_and_dot(a: &CsrMatrix, p: &[f64], q: &mut [f64], partial: &mut Vec<f6
     q.par_chunks_mut(BLOCK)
         .enumerate()
         .map(|(bk, out)| {
+            let o = bk * BLOCK;
+            a.rows_dot(o, p, out);
             let mut s = 0.0;
-            for (k, qi) in out.iter_mut().enumerate() {
-                let i = bk * BLOCK + k;
-                let v = a.row_dot(i, p);
-                *qi = v;
-                s += p[i] * v;
+            for (k, qi) in out.iter().enumerate() {
+                s += p[o + k] * qi;
             }
             s
         })
