@@ -207,10 +207,17 @@ pub struct ExactProjection {
     shares: Vec<(u32, f64)>,
 }
 
+/// Per-thread accumulator of the row being assembled: the running sum of
+/// each column (NaN: not yet in the row, reset after every row) and the
+/// columns in the order of their first contribution.
+#[derive(Default)]
+struct RowSums {
+    sum: Vec<f64>,
+    cols: Vec<u32>,
+}
+
 thread_local! {
-    /// Per-thread map from a column to its place in the row being assembled
-    /// (u32::MAX: not yet in it), reset after every row.
-    static SLOTS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+    static ROW_SUMS: std::cell::RefCell<RowSums> = std::cell::RefCell::new(RowSums::default());
 }
 
 /// a_ij = r_ij w_ij / |r_ij|² (number-density radius); zero outside r_e
@@ -649,19 +656,23 @@ impl ExactProjection {
         let (unknown_of, particle_of) = (&asm.unknown_of, &asm.particle_of);
         // Row u of ĜᵀĜ from column u on: Σ over the rows i using u of g_iu · g_il.
         self.rows.fill(m, |u, row| {
-            SLOTS.with(|slots| {
-                let mut slot = slots.borrow_mut();
-                if slot.len() < m {
-                    slot.resize(m, u32::MAX);
+            ROW_SUMS.with(|sums| {
+                let RowSums { sum, cols } = &mut *sums.borrow_mut();
+                if sum.len() < m {
+                    sum.resize(m, f64::NAN);
                 }
-                // Sum into the row in visiting order, each column at the slot
-                // of its first contribution (the same bits at any thread count).
-                let mut add = |l: u32, v: f64| match slot[l as usize] {
-                    u32::MAX => {
-                        slot[l as usize] = row.len() as u32;
-                        row.push((l, v));
+                // Sum each column in visiting order from its first
+                // contribution (the same bits at any thread count). NaN marks
+                // a column not yet in the row: no sum of finite terms is NaN,
+                // and a NaN term is caught by the solve's finiteness check.
+                let mut add = |l: u32, v: f64| {
+                    let at = &mut sum[l as usize];
+                    if at.is_nan() {
+                        *at = v;
+                        cols.push(l);
+                    } else {
+                        *at += v;
                     }
-                    at => row[at as usize].1 += v,
                 };
                 let u32_u = u as u32;
                 // Ĝ's rows are sorted by column: row i's from column u on.
@@ -694,12 +705,13 @@ impl ExactProjection {
                     }
                     add(u32_u, diag);
                 }
-                for e in row.iter() {
-                    slot[e.0 as usize] = u32::MAX;
+                cols.sort_unstable();
+                row.extend(cols.iter().map(|&l| (l, sum[l as usize])));
+                for &l in cols.iter() {
+                    sum[l as usize] = f64::NAN;
                 }
+                cols.clear();
             });
-            // Columns are unique now: any sort gives the same order.
-            row.sort_unstable_by_key(|e| e.0);
         });
         mirror_upper(&self.rows, &mut self.lower, &mut asm.system.matrix);
         asm.system.diagonal_from_matrix();
