@@ -12,6 +12,10 @@
 //!   a step);
 //! - `ppe_assembly_exact/<size>`: `ExactProjection::assemble` (GᵀG + ε K
 //!   and its right-hand side, `docs/method.md` §4.2) on the same input;
+//! - `csr_product/{four_rows,one_row}/<size>`: A x with the A that
+//!   `ExactProjection::assemble` builds there, by `CsrMatrix::rows_dot` over
+//!   all rows (four side by side) and by one `row_dot` per row (the same
+//!   bits), on the calling thread;
 //! - `step/<size>`, `step_amg/<size>`: one full `Simulation::step` with
 //!   Jacobi and with AMG, each iteration on a fresh clone of the settled
 //!   simulation (the clone is not timed);
@@ -237,6 +241,42 @@ fn ppe_assembly(c: &mut Criterion) {
     });
 }
 
+fn csr_product(c: &mut Criterion) {
+    let mut g = configure(c, "csr_product", false);
+    for (k, &(name, per_depth)) in SIZES.iter().enumerate() {
+        g.throughput(Throughput::Elements(particles_of(per_depth)));
+        // The consistent scheme's A, built once per size when first needed.
+        let matrix = OnceLock::new();
+        let a = || {
+            matrix.get_or_init(|| {
+                let fx = fixture(k);
+                let mut cfg = *fx.sim.config();
+                cfg.method = cfg.method.with_consistent_scheme();
+                let mut sys = PpeSystem::new(&cfg);
+                on_pool(|| sys.get_mut().assemble(&fx.input()));
+                sys.get_mut().assembly().system.matrix.clone()
+            })
+        };
+        g.bench_function(format!("four_rows/{name}"), |b| {
+            let a = a();
+            let x: Vec<f64> = (0..a.n()).map(|i| (i as f64).sin()).collect();
+            let mut y = vec![0.0; a.n()];
+            b.iter(|| a.rows_dot(0, black_box(&x), &mut y));
+        });
+        g.bench_function(format!("one_row/{name}"), |b| {
+            let a = a();
+            let x: Vec<f64> = (0..a.n()).map(|i| (i as f64).sin()).collect();
+            let mut y = vec![0.0; a.n()];
+            b.iter(|| {
+                for (i, yi) in y.iter_mut().enumerate() {
+                    *yi = a.row_dot(i, black_box(&x));
+                }
+            });
+        });
+    }
+    g.finish();
+}
+
 fn ppe_solve(c: &mut Criterion) {
     let mut g = configure(c, "ppe_solve", true);
     let pcg = JACOBI;
@@ -346,5 +386,12 @@ fn step_group(c: &mut Criterion, group: &str, tweak: fn(&mut SolverConfig)) {
     g.finish();
 }
 
-criterion_group!(benches, neighbours, ppe_assembly, ppe_solve, step);
+criterion_group!(
+    benches,
+    neighbours,
+    ppe_assembly,
+    csr_product,
+    ppe_solve,
+    step
+);
 criterion_main!(benches);

@@ -110,4 +110,18 @@ impl Particles {
             .filter(|(&k, &s)| k == Kind::Fluid && s)
             .count()
     }
+
+    /// The bits of every position, velocity, pressure and number density, in
+    /// that order: two states with equal bits are the same state. Used to
+    /// show that results do not depend on the thread count or on a resume.
+    pub fn state_bits(&self) -> Vec<u64> {
+        self.pos
+            .iter()
+            .chain(&self.vel)
+            .flat_map(|v| [v.x, v.y])
+            .chain(self.pressure.iter().copied())
+            .chain(self.number_density.iter().copied())
+            .map(f64::to_bits)
+            .collect()
+    }
 }

@@ -64,17 +64,6 @@ fn sloshing() -> Particles {
     p
 }
 
-fn bits(p: &Particles) -> Vec<u64> {
-    p.pos
-        .iter()
-        .chain(&p.vel)
-        .flat_map(|v| [v.x, v.y])
-        .chain(p.pressure.iter().copied())
-        .chain(p.number_density.iter().copied())
-        .map(f64::to_bits)
-        .collect()
-}
-
 fn steps(sim: &mut Simulation, n: usize) {
     for _ in 0..n {
         sim.step().expect("the step succeeds");
@@ -92,7 +81,7 @@ fn restored_steps_on_bit_for_bit(config: impl Fn() -> SolverConfig) {
     steps(&mut whole, 20);
     steps(&mut resumed, 20);
     assert_eq!(resumed.time().to_bits(), whole.time().to_bits());
-    assert!(bits(&resumed.particles) == bits(&whole.particles));
+    assert!(resumed.particles.state_bits() == whole.particles.state_bits());
     assert!(
         whole.state().multigrid.spectral_radii.len() > 1,
         "a multigrid hierarchy"
@@ -109,7 +98,7 @@ fn restored_steps_on_bit_for_bit(config: impl Fn() -> SolverConfig) {
     )
     .unwrap();
     steps(&mut forgetful, 20);
-    assert!(bits(&forgetful.particles) != bits(&whole.particles));
+    assert!(forgetful.particles.state_bits() != whole.particles.state_bits());
 }
 
 #[test]

@@ -280,16 +280,6 @@ struct ThreadCase {
 }
 
 /// The bits of every particle's position, velocity and pressure.
-fn bits(p: &Particles) -> Vec<u64> {
-    p.pos
-        .iter()
-        .chain(&p.vel)
-        .flat_map(|v| [v.x, v.y])
-        .chain(p.pressure.iter().copied())
-        .map(f64::to_bits)
-        .collect()
-}
-
 #[test]
 fn results_are_identical_at_one_and_two_threads() {
     // The consistent scheme runs on more than two blocks of 512 rows, from
@@ -353,7 +343,7 @@ fn results_are_identical_at_one_and_two_threads() {
         };
         let (a, b) = (run_with(1), run_with(2));
         assert!(a.count(Kind::Fluid) >= fewest_fluid);
-        assert!(bits(&a) == bits(&b), "1 and 2 threads differ");
+        assert!(a.state_bits() == b.state_bits(), "1 and 2 threads differ");
     }
 }
 
@@ -492,7 +482,7 @@ fn an_instant_relaxation_of_the_reference_is_the_fixed_reference() {
         for _ in 0..40 {
             sim.step().unwrap();
         }
-        bits(&sim.particles)
+        sim.particles.state_bits()
     };
     let fixed = run(DensityReference::Initial, 0.0);
     let following = run(DensityReference::InitialAndShifts, 0.0);

@@ -203,24 +203,16 @@ impl Projection {
 
     /// The projection with its relaxation rate written out, as a run
     /// records it.
-    pub fn resolved(self) -> Self {
+    pub fn resolved(mut self) -> Self {
         let rate = self.reference_relaxation();
-        match self {
-            Projection::Exact {
-                stabilisation,
-                density_reference,
-                density_excess,
-                stabilisation_operator,
-                ..
-            } => Projection::Exact {
-                stabilisation,
-                density_reference,
-                reference_relaxation: Some(rate),
-                density_excess,
-                stabilisation_operator,
-            },
-            approximate => approximate,
+        if let Projection::Exact {
+            reference_relaxation,
+            ..
+        } = &mut self
+        {
+            *reference_relaxation = Some(rate);
         }
+        self
     }
 }
 
