@@ -13,9 +13,10 @@
 //! - `ppe_assembly_exact/<size>`: `ExactProjection::assemble` (GᵀG + ε K
 //!   and its right-hand side, `docs/method.md` §4.2) on the same input;
 //! - `csr_product/{four_rows,one_row}/<size>`: A x with the A that
-//!   `ExactProjection::assemble` builds there, by `CsrMatrix::rows_dot` over
-//!   all rows (four side by side) and by one `row_dot` per row (the same
-//!   bits), on the calling thread;
+//!   `ExactProjection::assemble` builds there, by
+//!   `CsrMatrix::rows_dot_interleaved` (four rows side by side) and by one
+//!   `row_dot` per row (the same bits), on the calling thread: where the two
+//!   cross sets `linsolve::csr::INTERLEAVED_MAX_ENTRIES`;
 //! - `step/<size>`, `step_amg/<size>`: one full `Simulation::step` with
 //!   Jacobi and with AMG, each iteration on a fresh clone of the settled
 //!   simulation (the clone is not timed);
@@ -261,7 +262,7 @@ fn csr_product(c: &mut Criterion) {
             let a = a();
             let x: Vec<f64> = (0..a.n()).map(|i| (i as f64).sin()).collect();
             let mut y = vec![0.0; a.n()];
-            b.iter(|| a.rows_dot(0, black_box(&x), &mut y));
+            b.iter(|| a.rows_dot_interleaved(0, black_box(&x), &mut y));
         });
         g.bench_function(format!("one_row/{name}"), |b| {
             let a = a();

@@ -4,6 +4,15 @@ use super::copy_into;
 use crate::neighbours::BLOCK;
 use rayon::prelude::*;
 
+/// The largest matrix (stored entries) whose products sum four rows side
+/// by side ([`CsrMatrix::rows_dot_interleaved`]). Measured on one core
+/// (`benches/step.rs`, group `csr_product`, reports/performance.md): on
+/// the exact projection's A, four rows took 0.55–0.73 of one row's time at
+/// 0.4 M entries (10 k particles) and 1.14–1.45 of it at 2 M (50 k), where
+/// the matrix streams from memory and several streams at once are slower
+/// than one. The bits are the same either way.
+pub const INTERLEAVED_MAX_ENTRIES: usize = 1 << 20;
+
 /// A sparse matrix in compressed-row form: row i holds the columns
 /// `cols[row_ptr[i]..row_ptr[i + 1]]` (ascending) and their values at the
 /// same places of `vals`.
@@ -54,7 +63,21 @@ impl CsrMatrix {
         c.iter().zip(v).map(|(&c, &v)| v * x[c as usize]).sum()
     }
 
-    /// `out[k]` = [`CsrMatrix::row_dot`]`(first + k, x)`, with the same bits.
+    /// `out[k]` = [`CsrMatrix::row_dot`]`(first + k, x)`, with the same bits:
+    /// by [`CsrMatrix::rows_dot_interleaved`] for a matrix of at most
+    /// [`INTERLEAVED_MAX_ENTRIES`] entries, else one row at a time.
+    #[inline]
+    pub fn rows_dot(&self, first: usize, x: &[f64], out: &mut [f64]) {
+        if self.nnz() <= INTERLEAVED_MAX_ENTRIES {
+            self.rows_dot_interleaved(first, x, out);
+        } else {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.row_dot(first + k, x);
+            }
+        }
+    }
+
+    /// [`CsrMatrix::rows_dot`] four rows side by side, with the same bits.
     ///
     /// One row's sum is a chain of dependent additions, which waits on the
     /// adder's latency. Four rows are summed side by side here, each still in
@@ -63,7 +86,7 @@ impl CsrMatrix {
     /// an array of rows indexed in the inner loop keeps its bounds checks
     /// and was slower than one row at a time.)
     #[inline]
-    pub fn rows_dot(&self, first: usize, x: &[f64], out: &mut [f64]) {
+    pub fn rows_dot_interleaved(&self, first: usize, x: &[f64], out: &mut [f64]) {
         let mut quads = out.chunks_exact_mut(4);
         let mut r = first;
         for o in &mut quads {
@@ -161,6 +184,62 @@ mod tests {
         let mut y = [0.0; 3];
         a.mul_vec(&x, &mut y);
         assert_eq!(y, [2.0, 1.0, 11.0]);
+    }
+
+    /// The four-row sums have the bits of the one-row sums, on rows of
+    /// unequal lengths with terms of mixed sign and scale (where the order of
+    /// additions shows in the last bits), an empty row among them, from
+    /// first rows that leave remainders of every length.
+    #[test]
+    fn rows_summed_four_at_a_time_have_the_bits_of_one_row_sums() {
+        let mut a = CsrMatrix::default();
+        a.clear();
+        let n = 23;
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for i in 0..n {
+            let len = if i == 5 { 0 } else { (next() % 40) as usize };
+            let mut cols: Vec<u32> = (0..len).map(|_| (next() % n as u64) as u32).collect();
+            cols.sort_unstable();
+            cols.dedup();
+            let row: Vec<(u32, f64)> = cols
+                .iter()
+                .map(|&c| {
+                    let v = (next() % 2001) as f64 - 1000.0;
+                    (c, v * 10f64.powi((next() % 17) as i32 - 8))
+                })
+                .collect();
+            a.push_row(&row);
+        }
+        let x: Vec<f64> = (0..n).map(|k| 1.0 / (k as f64 + 0.3) - 0.7).collect();
+        let one_row = |i: usize| a.row_dot(i, &x).to_bits();
+        // A reordered sum differs somewhere in these rows, so the test can fail.
+        let reordered = (0..n).any(|i| {
+            let (c, v) = a.row(i);
+            let back: f64 = c
+                .iter()
+                .zip(v)
+                .rev()
+                .map(|(&c, &v)| v * x[c as usize])
+                .sum();
+            back.to_bits() != one_row(i)
+        });
+        assert!(reordered);
+        for first in [0, 1, 2, 3] {
+            let mut out = vec![f64::NAN; n - first];
+            a.rows_dot_interleaved(first, &x, &mut out);
+            for (k, o) in out.iter().enumerate() {
+                assert_eq!(o.to_bits(), one_row(first + k), "row {}", first + k);
+            }
+        }
+        let mut y = vec![0.0; n];
+        a.mul_vec(&x, &mut y);
+        assert!(y.iter().enumerate().all(|(i, v)| v.to_bits() == one_row(i)));
     }
 
     #[test]

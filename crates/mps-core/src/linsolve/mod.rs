@@ -17,7 +17,7 @@ mod pinning;
 
 pub use amg::{MultigridCache, MAX_COARSE};
 pub use cholesky::sparse_cholesky;
-pub use csr::CsrMatrix;
+pub use csr::{CsrMatrix, INTERLEAVED_MAX_ENTRIES};
 pub use pinning::Pinning;
 
 use crate::{LinearSolver, Preconditioner};
