@@ -279,7 +279,6 @@ struct ThreadCase {
     fewest_fluid: usize,
 }
 
-/// The bits of every particle's position, velocity and pressure.
 #[test]
 fn results_are_identical_at_one_and_two_threads() {
     // The consistent scheme runs on more than two blocks of 512 rows, from

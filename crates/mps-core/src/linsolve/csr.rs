@@ -7,8 +7,9 @@ use rayon::prelude::*;
 /// The largest matrix (stored entries) whose products sum four rows side
 /// by side ([`CsrMatrix::rows_dot_interleaved`]). Measured on one core
 /// (`benches/step.rs`, group `csr_product`, reports/performance.md): on
-/// the exact projection's A, four rows took 0.55–0.73 of one row's time at
-/// 0.4 M entries (10 k particles) and 1.14–1.45 of it at 2 M (50 k), where
+/// the exact projection's A, four rows took 0.54–0.73 of one row's time at
+/// about 0.37 M entries (10 k particles) and 1.14–1.48 of it at about 2 M
+/// (50 k), where
 /// the matrix streams from memory and several streams at once are slower
 /// than one. The bits are the same either way.
 pub const INTERLEAVED_MAX_ENTRIES: usize = 1 << 20;

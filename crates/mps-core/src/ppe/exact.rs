@@ -208,11 +208,12 @@ pub struct ExactProjection {
 }
 
 /// Per-thread accumulator of the row being assembled: the running sum of
-/// each column (NaN: not yet in the row, reset after every row) and the
-/// columns in the order of their first contribution.
+/// each column, whether the column is in the row yet, and the row's columns
+/// in the order of their first contribution; reset after every row.
 #[derive(Default)]
 struct RowSums {
     sum: Vec<f64>,
+    seen: Vec<bool>,
     cols: Vec<u32>,
 }
 
@@ -657,21 +658,22 @@ impl ExactProjection {
         // Row u of ĜᵀĜ from column u on: Σ over the rows i using u of g_iu · g_il.
         self.rows.fill(m, |u, row| {
             ROW_SUMS.with(|sums| {
-                let RowSums { sum, cols } = &mut *sums.borrow_mut();
+                let RowSums { sum, seen, cols } = &mut *sums.borrow_mut();
                 if sum.len() < m {
-                    sum.resize(m, f64::NAN);
+                    sum.resize(m, 0.0);
+                    seen.resize(m, false);
                 }
                 // Sum each column in visiting order from its first
-                // contribution (the same bits at any thread count). NaN marks
-                // a column not yet in the row: no sum of finite terms is NaN,
-                // and a NaN term is caught by the solve's finiteness check.
+                // contribution (the same bits at any thread count). A NaN
+                // term stays in its sum, for the solve's finiteness check.
                 let mut add = |l: u32, v: f64| {
-                    let at = &mut sum[l as usize];
-                    if at.is_nan() {
-                        *at = v;
-                        cols.push(l);
+                    let l = l as usize;
+                    if seen[l] {
+                        sum[l] += v;
                     } else {
-                        *at += v;
+                        seen[l] = true;
+                        sum[l] = v;
+                        cols.push(l as u32);
                     }
                 };
                 let u32_u = u as u32;
@@ -708,7 +710,7 @@ impl ExactProjection {
                 cols.sort_unstable();
                 row.extend(cols.iter().map(|&l| (l, sum[l as usize])));
                 for &l in cols.iter() {
-                    sum[l as usize] = f64::NAN;
+                    seen[l as usize] = false;
                 }
                 cols.clear();
             });
