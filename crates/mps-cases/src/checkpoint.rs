@@ -20,7 +20,7 @@ mod codec;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use mps_core::linsolve::MultigridCache;
+use mps_core::linsolve::{CsrMatrix, KeptHierarchy, MultigridCache};
 use mps_core::{Particles, SimulationState, StepRecord};
 
 pub(crate) use codec::{persist_fields, persist_variants};
@@ -33,7 +33,7 @@ use crate::run::fnv1a64;
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"MPSCKPT\0";
 /// Version of the layout; a checkpoint of another version is refused.
-const FORMAT: u64 = 2;
+const FORMAT: u64 = 3;
 /// Magic, format, payload length, payload hash.
 const HEADER: usize = 8 + 3 * 8;
 
@@ -247,18 +247,28 @@ impl Checkpoint {
 }
 
 /// What is inconsistent in a decoded state, if anything: every particle
-/// array, and the neighbour list's positions, have one entry per particle.
+/// array, and the neighbour list's positions, have one entry per particle,
+/// the PPE unknowns of the last solve one per particle or none, and a kept
+/// multigrid hierarchy is whole ([`KeptHierarchy::inconsistency`]).
 fn inconsistency(s: &SimulationState) -> Option<String> {
     let n = s.particles.len();
-    let (what, len) = s
+    let unknowns = s.last_unknown_of.len();
+    let mismatch = s
         .particles
         .mismatched_array()
         .or(Some((
             "neighbour-list position",
             s.neighbours_built_at.len(),
         )))
-        .filter(|&(_, len)| len != n)?;
-    Some(format!("{len} particle {what} values for {n} positions"))
+        .filter(|&(_, len)| len != n)
+        .or(Some(("last PPE unknown", unknowns)).filter(|_| unknowns != 0 && unknowns != n));
+    if let Some((what, len)) = mismatch {
+        return Some(format!("{len} particle {what} values for {n} positions"));
+    }
+    s.multigrid
+        .kept
+        .as_ref()
+        .and_then(KeptHierarchy::inconsistency)
 }
 
 persist_fields!(Checkpoint {
@@ -289,11 +299,25 @@ persist_fields!(SimulationState {
     reference_number_density,
     start_reference_number_density,
     multigrid,
+    last_unknown_of,
     initial_projection_removed,
 });
 persist_fields!(MultigridCache {
     spectral_radii,
-    setups
+    setups,
+    kept,
+});
+persist_fields!(KeptHierarchy {
+    matrix,
+    diag,
+    age,
+    same_unknowns,
+    of_current,
+});
+persist_fields!(CsrMatrix {
+    row_ptr,
+    cols,
+    vals
 });
 persist_fields!(Particles {
     pos,
@@ -427,7 +451,19 @@ mod tests {
                 multigrid: MultigridCache {
                     spectral_radii: vec![(1.9, 1.1), (0.0, 0.0)],
                     setups: 33,
+                    kept: Some(KeptHierarchy {
+                        matrix: CsrMatrix {
+                            row_ptr: vec![0, 2, 3],
+                            cols: vec![0, 1, 1],
+                            vals: vec![4.0, -1.0, 3.5],
+                        },
+                        diag: vec![4.0, 3.5],
+                        age: 3,
+                        same_unknowns: false,
+                        of_current: vec![1, u32::MAX, 0],
+                    }),
                 },
+                last_unknown_of: vec![0, u32::MAX],
                 initial_projection_removed: Some(15.5),
             },
             run: RunLoop {
@@ -496,6 +532,38 @@ mod tests {
         c.write(dir.path()).unwrap();
         let err = Checkpoint::read(dir.path()).unwrap_err().to_string();
         assert!(err.contains("particle kind values"), "{err}");
+    }
+
+    #[test]
+    fn a_state_with_a_broken_kept_hierarchy_or_unknown_map_is_corrupt() {
+        let dir = tempfile::tempdir().unwrap();
+        let refused = |c: &Checkpoint| {
+            c.write(dir.path()).unwrap();
+            Checkpoint::read(dir.path()).unwrap_err().to_string()
+        };
+        let mut c = sample();
+        c.simulation.last_unknown_of.push(1);
+        let err = refused(&c);
+        assert!(
+            err.contains("3 particle last PPE unknown values for 2"),
+            "{err}"
+        );
+
+        fn kept(c: &mut Checkpoint) -> &mut KeptHierarchy {
+            c.simulation.multigrid.kept.as_mut().unwrap()
+        }
+        let mut c = sample();
+        kept(&mut c).matrix.cols[2] = 2;
+        assert!(refused(&c).contains("row 1: columns not ascending or not below 2"));
+        let mut c = sample();
+        kept(&mut c).matrix.row_ptr[1] = 4;
+        assert!(refused(&c).contains("row 1 ends before it starts"));
+        let mut c = sample();
+        kept(&mut c).diag.pop();
+        assert!(refused(&c).contains("kept multigrid diagonal: 1 values for 2 rows"));
+        let mut c = sample();
+        kept(&mut c).of_current[1] = 2;
+        assert!(refused(&c).contains("kept multigrid unknown 2 of a build with 2"));
     }
 
     #[test]

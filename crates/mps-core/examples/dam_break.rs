@@ -9,7 +9,7 @@
 //! ```text
 //! cargo run --release -p mps-core --example dam_break -- \
 //!     [--spacings 0.025,0.0125,0.005] [--preconditioner jacobi|amg|both] \
-//!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both] [--multigrid-reuse 1]
+//!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both] [--multigrid-reuse 8]
 //! ```
 //!
 //! `--scheme consistent` (the default) is `Method::with_consistent_scheme`,
@@ -191,7 +191,7 @@ struct Args {
     #[arg(long, value_enum, default_value = "consistent")]
     scheme: Scheme,
     /// Solves per build of the AMG hierarchy (1: rebuilt every solve).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = mps_core::config::ppe::DEFAULT_MULTIGRID_REUSE)]
     multigrid_reuse: usize,
 }
 

@@ -252,7 +252,7 @@ struct Args {
     /// CG relative tolerance (default: the solver's).
     #[arg(long)]
     tolerance: Option<f64>,
-    /// Solves per build of the AMG hierarchy (default: the solver's, 1).
+    /// Solves per build of the AMG hierarchy (default: the solver's).
     #[arg(long)]
     multigrid_reuse: Option<usize>,
     /// Projection (default: the paper's scheme, number-density source).

@@ -70,14 +70,9 @@ fn cases() -> Vec<(&'static str, SolverConfig)> {
             }),
         ),
         ("default (the consistent scheme)", default),
-        ("default, multigrid hierarchy reused for 4 solves", {
+        ("default, multigrid hierarchy rebuilt every solve", {
             let mut cfg = default;
-            cfg.ppe.solver = LinearSolver::ConjugateGradient {
-                tolerance: 1e-8,
-                max_iterations: 10_000,
-                preconditioner: Preconditioner::SmoothedAggregation,
-                multigrid_reuse: 4,
-            };
+            cfg.ppe.solver = solver(Preconditioner::SmoothedAggregation);
             cfg
         }),
         ("default, linear-residual stabilisation", {

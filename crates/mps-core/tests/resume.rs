@@ -1,7 +1,8 @@
 //! A simulation restored from its state ([`Simulation::from_state`]) steps
 //! on bit for bit as the original, for both projections (and the exact one
-//! with shifting and the initial projection); leaving out the
-//! multigrid's cached estimates would not.
+//! with shifting and the initial projection, and with a multigrid hierarchy
+//! kept across solves); leaving out the multigrid's cached estimates or its
+//! kept hierarchy would not.
 
 use mps_core::geometry::{dummy_layers_for, still_water_tank};
 use mps_core::linsolve::MultigridCache;
@@ -99,6 +100,73 @@ fn restored_steps_on_bit_for_bit(config: impl Fn() -> SolverConfig) {
     .unwrap();
     steps(&mut forgetful, 20);
     assert!(forgetful.particles.state_bits() != whole.particles.state_bits());
+}
+
+/// [`config_consistent`] with the multigrid hierarchy kept for 8 solves.
+fn config_kept_hierarchy() -> SolverConfig {
+    let mut cfg = config_consistent();
+    cfg.ppe.solver = mps_core::LinearSolver::ConjugateGradient {
+        tolerance: 1e-8,
+        max_iterations: 10_000,
+        preconditioner: mps_core::Preconditioner::SmoothedAggregation,
+        multigrid_reuse: 8,
+    };
+    cfg
+}
+
+/// A hierarchy kept across solves is part of the state. Taken `at` steps
+/// into [`sloshing`] with its velocity scaled to `amplitude` m/s, between
+/// two builds, with the build's unknowns throughout (`same_unknowns`) or
+/// followed by particle: restored, the steps repeat the original's bits;
+/// restored without it (the hierarchy built again at the first solve) or
+/// without the unknowns it follows, they do not.
+fn kept_hierarchy_restored(amplitude: f64, at: usize, same_unknowns: bool) {
+    let mut particles = sloshing();
+    particles.vel.iter_mut().for_each(|v| *v *= amplitude / 0.3);
+    let mut whole = Simulation::new(particles, config_kept_hierarchy()).unwrap();
+    steps(&mut whole, at);
+    let state = whole.state();
+    let kept = state.multigrid.kept.as_ref().expect("a kept hierarchy");
+    assert!(
+        (1..7).contains(&kept.age),
+        "taken between two builds: age {}",
+        kept.age
+    );
+    assert_eq!(kept.same_unknowns, same_unknowns);
+    assert_eq!(state.last_unknown_of.len(), state.particles.len());
+    let mut resumed = Simulation::from_state(state.clone(), config_kept_hierarchy()).unwrap();
+    assert_eq!(resumed.state(), state);
+    steps(&mut whole, 20);
+    steps(&mut resumed, 20);
+    assert!(resumed.particles.state_bits() == whole.particles.state_bits());
+    assert_eq!(resumed.state(), whole.state());
+
+    let rebuilt = mps_core::SimulationState {
+        multigrid: MultigridCache {
+            kept: None,
+            ..state.multigrid.clone()
+        },
+        ..state.clone()
+    };
+    let unmatched = mps_core::SimulationState {
+        last_unknown_of: Vec::new(),
+        ..state
+    };
+    for other in [rebuilt, unmatched] {
+        let mut resumed = Simulation::from_state(other, config_kept_hierarchy()).unwrap();
+        steps(&mut resumed, 20);
+        assert!(resumed.particles.state_bits() != whole.particles.state_bits());
+    }
+}
+
+#[test]
+fn a_restored_simulation_with_a_kept_hierarchy_on_its_build_unknowns_steps_on_bit_for_bit() {
+    kept_hierarchy_restored(0.3, 20, true);
+}
+
+#[test]
+fn a_restored_simulation_with_a_kept_hierarchy_following_its_unknowns_steps_on_bit_for_bit() {
+    kept_hierarchy_restored(1.0, 29, false);
 }
 
 #[test]

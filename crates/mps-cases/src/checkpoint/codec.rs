@@ -142,6 +142,15 @@ impl Persist for u64 {
     }
 }
 
+impl Persist for u32 {
+    fn save(&self, e: &mut Encoder) {
+        e.bytes(&self.to_le_bytes());
+    }
+    fn load(d: &mut Decoder<'_>) -> Result<Self, DecodeError> {
+        Ok(u32::from_le_bytes(d.array()?))
+    }
+}
+
 impl Persist for usize {
     fn save(&self, e: &mut Encoder) {
         (*self as u64).save(e);

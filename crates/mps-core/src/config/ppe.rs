@@ -249,9 +249,9 @@ pub enum LinearSolver {
         /// The multigrid hierarchy is built from one solve's matrix and used
         /// by this many solves in all, its unknowns followed by particle
         /// (method §5); CG still solves each step's own matrix to
-        /// `tolerance`. 1, the default, rebuilds it for every solve. A run
-        /// resumed from a checkpoint rebuilds at its first solve, so with a
-        /// reuse above 1 it leaves the unbroken run's bits by round-off.
+        /// `tolerance`. 1 rebuilds it for every solve. Default
+        /// [`DEFAULT_MULTIGRID_REUSE`]. A checkpoint holds the kept
+        /// hierarchy, so a resumed run repeats the unbroken run's bits.
         #[serde(default = "default_multigrid_reuse")]
         multigrid_reuse: usize,
     },
@@ -265,8 +265,15 @@ fn default_tolerance() -> f64 {
 fn default_max_iterations() -> usize {
     10_000
 }
+/// Solves per build of the multigrid hierarchy by default
+/// (`multigrid_reuse`): on the dam break of reports/performance.md, 8 took
+/// the setup's share of a step from 18 % to 9 % at the same iterations per
+/// solve; 16 and 32 saved little more (9 % and 8 %) for 4–9 % more
+/// iterations (docs/method.md §5).
+pub const DEFAULT_MULTIGRID_REUSE: usize = 8;
+
 fn default_multigrid_reuse() -> usize {
-    1
+    DEFAULT_MULTIGRID_REUSE
 }
 
 impl Default for LinearSolver {

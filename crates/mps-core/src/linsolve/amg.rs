@@ -130,8 +130,12 @@ struct Frozen {
     /// continuing itself: the cycle then runs on the build's matrix `a`
     /// whole, finest level included, and nothing is formed again.
     same_unknowns: bool,
-    /// The finest matrix of the build.
+    /// The finest matrix of the build, and the diagonal it was built with.
     a: CsrMatrix,
+    diag: Vec<f64>,
+    /// Whether the levels are still to be built from `a` and `diag`: the
+    /// hierarchy was restored from a [`MultigridCache`].
+    restored: bool,
     /// The finest level's prolongator as built (rows: the unknowns of that solve).
     p: CsrMatrix,
     /// Solves since the build.
@@ -149,15 +153,61 @@ const MIN_KEPT: f64 = 0.9;
 
 /// What a multigrid setup carries over from the earlier ones: the
 /// spectral-radius estimates of every level allocated so far (ρ(D⁻¹A),
-/// ρ(D_f⁻¹A_f); 0 where none was made yet) and the count of setups, which
-/// decides when they are refreshed (every 16 setups). A hierarchy restored
-/// from it sets up exactly as the original.
+/// ρ(D_f⁻¹A_f); 0 where none was made yet), the count of setups, which
+/// decides when they are refreshed (every 16 setups), and a hierarchy kept
+/// across solves. A hierarchy restored from it sets up and cycles exactly
+/// as the original.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct MultigridCache {
     /// (ρ(D⁻¹A), ρ(D_f⁻¹A_f)) of each level, finest first.
     pub spectral_radii: Vec<(f64, f64)>,
     /// Setups done.
     pub setups: usize,
+    /// The hierarchy kept for the coming solves (`multigrid_reuse` above 1;
+    /// None when the next solve builds its own).
+    pub kept: Option<KeptHierarchy>,
+}
+
+/// A hierarchy kept across solves, as the inputs of its build and how far
+/// it has been followed since: its levels are built again from them
+/// exactly (the build is deterministic and its ρ estimates are in the
+/// cache), so storing the levels themselves is not needed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct KeptHierarchy {
+    /// The matrix it was built from.
+    pub matrix: CsrMatrix,
+    /// The diagonal it was built with.
+    pub diag: Vec<f64>,
+    /// Solves since the build.
+    pub age: usize,
+    /// Whether every solve since the build had the build's unknowns, each
+    /// continuing itself.
+    pub same_unknowns: bool,
+    /// For each unknown of the last solve, the unknown of the build that it
+    /// continues, or `u32::MAX`.
+    pub of_current: Vec<u32>,
+}
+
+impl KeptHierarchy {
+    /// What is inconsistent in a kept hierarchy read from a file, if
+    /// anything: a square matrix in compressed-row form, a diagonal entry
+    /// per row, and an unknown of the build (or none) for each current one.
+    pub fn inconsistency(&self) -> Option<String> {
+        let n = self.matrix.n();
+        if let Some(e) = self.matrix.structure_error(n) {
+            return Some(format!("kept multigrid matrix: {e}"));
+        }
+        if self.diag.len() != n {
+            return Some(format!(
+                "kept multigrid diagonal: {} values for {n} rows",
+                self.diag.len()
+            ));
+        }
+        self.of_current
+            .iter()
+            .find(|&&k| k != u32::MAX && k as usize >= n)
+            .map(|k| format!("kept multigrid unknown {k} of a build with {n}"))
+    }
 }
 
 impl Hierarchy {
@@ -173,16 +223,25 @@ impl Hierarchy {
 
     /// The data later setups reuse ([`MultigridCache`]).
     pub fn cache(&self) -> MultigridCache {
+        let f = &self.frozen;
         MultigridCache {
             spectral_radii: self.levels.iter().map(|l| l.rho).collect(),
             setups: self.setups,
+            kept: f.active.then(|| KeptHierarchy {
+                matrix: f.a.clone(),
+                diag: f.diag.clone(),
+                age: f.age,
+                same_unknowns: f.same_unknowns,
+                of_current: f.of_current.clone(),
+            }),
         }
     }
 
-    /// Takes `cache` as if the setups it counts had been done here; the
-    /// levels' matrices are rebuilt by the next setup.
+    /// Takes `cache` as if the setups it counts had been done here. The
+    /// levels' matrices are built again by the next setup: a kept
+    /// hierarchy's from the matrix it was built from, before that setup
+    /// decides whether to keep it.
     pub fn restore_cache(&mut self, cache: &MultigridCache) {
-        self.frozen.active = false;
         self.levels.clear();
         self.levels
             .extend(cache.spectral_radii.iter().map(|&rho| Level {
@@ -190,6 +249,36 @@ impl Hierarchy {
                 ..Level::default()
             }));
         self.setups = cache.setups;
+        let f = &mut self.frozen;
+        f.active = false;
+        if let Some(kept) = &cache.kept {
+            f.a.copy_from(&kept.matrix);
+            copy_into(&mut f.diag, &kept.diag);
+            copy_into(&mut f.of_current, &kept.of_current);
+            f.age = kept.age;
+            f.same_unknowns = kept.same_unknowns;
+            f.active = true;
+            f.restored = true;
+        }
+    }
+
+    /// Builds the levels of a restored hierarchy from its build's matrix,
+    /// as that build did: the setup counter is taken back to the build's, and
+    /// the ρ estimates it leaves in the cache are those the build used or
+    /// made (docs/method.md §8.4).
+    fn rebuild_restored(&mut self) -> Result<(), SolveError> {
+        self.frozen.restored = false;
+        self.setups = self.setups.saturating_sub(1);
+        let (a, diag) = (
+            std::mem::take(&mut self.frozen.a),
+            std::mem::take(&mut self.frozen.diag),
+        );
+        let built = self.build(&a, &diag);
+        self.frozen.a = a;
+        self.frozen.diag = diag;
+        built?;
+        self.frozen.p.copy_from(&self.levels[0].p);
+        Ok(())
     }
 
     /// Builds the hierarchy for `a0` every `reuse` solves and reuses it for
@@ -217,6 +306,9 @@ impl Hierarchy {
         reuse: usize,
         previous: Option<&[u32]>,
     ) -> Result<(), SolveError> {
+        if self.frozen.restored {
+            self.rebuild_restored()?;
+        }
         let f = &mut self.frozen;
         if reuse > 1 && f.active && f.age + 1 < reuse {
             if let Some(prev) = previous.filter(|p| p.len() == a0.n()) {
@@ -238,6 +330,7 @@ impl Hierarchy {
             let f = &mut self.frozen;
             f.p.copy_from(&self.levels[0].p);
             f.a.copy_from(a0);
+            copy_into(&mut f.diag, diag0);
             f.same_unknowns = true;
             let n = a0.n() as u32;
             f.of_current.clear();
@@ -302,6 +395,12 @@ impl Hierarchy {
     /// Builds the hierarchy for `a0` (symmetric positive definite, diagonal `diag0`).
     pub fn setup(&mut self, a0: &CsrMatrix, diag0: &[f64]) -> Result<(), SolveError> {
         self.frozen.active = false;
+        self.frozen.restored = false;
+        self.build(a0, diag0)
+    }
+
+    /// The levels for `a0`; the kept hierarchy's state is left as it is.
+    fn build(&mut self, a0: &CsrMatrix, diag0: &[f64]) -> Result<(), SolveError> {
         if self.stripes.len() != STRIPES {
             self.stripes.resize_with(STRIPES, Stripe::default);
         }

@@ -145,6 +145,34 @@ impl CsrMatrix {
         copy_into(&mut self.vals, &other.vals);
     }
 
+    /// What breaks the compressed-row form with `columns` columns, if
+    /// anything (row offsets from 0 to the entries, not decreasing; one
+    /// value per column; columns ascending within each row and below
+    /// `columns`): for a matrix read from a file.
+    pub fn structure_error(&self, columns: usize) -> Option<String> {
+        let (ptr, nnz) = (&self.row_ptr, self.cols.len());
+        if ptr.first() != Some(&0) || ptr.last() != Some(&nnz) {
+            return Some(format!(
+                "row offsets {:?}..{:?} do not span the {nnz} entries",
+                ptr.first(),
+                ptr.last()
+            ));
+        }
+        if self.vals.len() != nnz {
+            return Some(format!("{} values for {nnz} columns", self.vals.len()));
+        }
+        if let Some(i) = ptr.windows(2).position(|w| w[0] > w[1]) {
+            return Some(format!("row {i} ends before it starts"));
+        }
+        (0..self.n()).find_map(|i| {
+            let (c, _) = self.row(i);
+            let ascending = c.windows(2).all(|w| w[0] < w[1]);
+            let inside = c.last().is_none_or(|&c| (c as usize) < columns);
+            (!(ascending && inside))
+                .then(|| format!("row {i}: columns not ascending or not below {columns}"))
+        })
+    }
+
     /// Appends a row of (column, value) entries, columns ascending.
     pub fn push_row(&mut self, row: &[(u32, f64)]) {
         self.cols.extend(row.iter().map(|e| e.0));

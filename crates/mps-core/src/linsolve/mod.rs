@@ -15,7 +15,7 @@ mod csr;
 mod pcg;
 mod pinning;
 
-pub use amg::{MultigridCache, MAX_COARSE};
+pub use amg::{KeptHierarchy, MultigridCache, MAX_COARSE};
 pub use cholesky::sparse_cholesky;
 pub use csr::{CsrMatrix, INTERLEAVED_MAX_ENTRIES};
 pub use pinning::Pinning;

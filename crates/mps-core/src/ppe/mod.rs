@@ -132,6 +132,18 @@ pub struct Assembly {
 }
 
 impl Assembly {
+    /// [`Assembly::unknown_of`] of the last solve, which the next one's
+    /// unknowns are matched to while the multigrid hierarchy is reused
+    /// across solves (empty otherwise): part of a checkpoint.
+    pub fn last_unknown_of(&self) -> &[u32] {
+        &self.last_unknown_of
+    }
+
+    /// Restores [`Assembly::last_unknown_of`] from a checkpoint.
+    pub fn restore_last_unknown_of(&mut self, last: &[u32]) {
+        copy_into(&mut self.last_unknown_of, last);
+    }
+
     /// Number of unknowns of the last assembly.
     pub fn unknowns(&self) -> usize {
         self.particle_of.len()

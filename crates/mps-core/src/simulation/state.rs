@@ -10,8 +10,9 @@
 //!   goes stale at the same step;
 //! - the number density at the start of the step (the mixed source term),
 //!   and the density term's reference from the start of the run;
-//! - the multigrid's spectral-radius estimates, reused between refreshes
-//!   ([`MultigridCache`]).
+//! - the multigrid's spectral-radius estimates, reused between refreshes,
+//!   and a hierarchy kept across solves with the PPE unknowns of the last
+//!   solve, which the next one's are matched to ([`MultigridCache`]).
 //!
 //! Everything else (the PPE matrix, its unknowns, the solvers' buffers) is
 //! rebuilt from these by every step; the warm start of the pressure solve
@@ -26,8 +27,8 @@ use crate::Vec2;
 /// Everything of a [`Simulation`] but its options that later steps read:
 /// the particles, time and step count, the positions of the last
 /// neighbour-list build (a list rebuilt from them is the same list), the
-/// number density at the start of the step, and the multigrid's cached
-/// estimates. The rest (PPE matrix, unknowns, solver buffers) every step
+/// number density at the start of the step, and what the multigrid
+/// carries between solves. The rest (PPE matrix, unknowns, solver buffers) every step
 /// rebuilds; the pressure solve's warm start is the particles' pressure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulationState {
@@ -50,6 +51,10 @@ pub struct SimulationState {
     pub start_reference_number_density: Vec<f64>,
     /// What the multigrid preconditioner carries between solves.
     pub multigrid: MultigridCache,
+    /// The PPE unknown of each particle at the last solve (`u32::MAX`:
+    /// none), while a kept multigrid hierarchy follows its unknowns by
+    /// particle (docs/method.md §5); empty otherwise.
+    pub last_unknown_of: Vec<u32>,
     /// Kinetic energy the initial projection removed, J/m, once it has run.
     pub initial_projection_removed: Option<f64>,
 }
@@ -66,6 +71,7 @@ impl Simulation {
             reference_number_density: self.reference_number_density.clone(),
             start_reference_number_density: self.start_reference_number_density.clone(),
             multigrid: self.ppe.get().assembly().system.multigrid_cache(),
+            last_unknown_of: self.ppe.get().assembly().last_unknown_of().to_vec(),
             initial_projection_removed: self.initial_projection_removed,
         }
     }
@@ -96,11 +102,9 @@ impl Simulation {
             ));
         }
         sim.initial_projection_removed = state.initial_projection_removed;
-        sim.ppe
-            .get_mut()
-            .assembly_mut()
-            .system
-            .restore_multigrid_cache(&state.multigrid);
+        let assembly = sim.ppe.get_mut().assembly_mut();
+        assembly.system.restore_multigrid_cache(&state.multigrid);
+        assembly.restore_last_unknown_of(&state.last_unknown_of);
         Ok(sim)
     }
 }
