@@ -16,6 +16,7 @@ pub mod still;
 pub mod tradeoff;
 
 use anyhow::Context as _;
+use mps_cases::checkpoint::Checkpoint;
 use mps_cases::run::{run, RunError, RunOptions, RunOutput, StepObserver, Summary};
 use mps_cases::scene::{available_memory, SizeEstimate};
 use mps_cases::stored::{self, StoredRun};
@@ -500,11 +501,32 @@ impl Suite {
     }
 }
 
+/// Checkpoints an unobserved run writes over its end time, so that a suite
+/// stopped in the middle of a long run continues it with `--resume`.
+const CHECKPOINTS_PER_RUN: f64 = 20.0;
+
+/// The file in a run's directory that names the build and scene that
+/// started it: a checkpoint there is continued only by that build.
+const STARTED_BY: &str = "started_by.txt";
+
+/// What [`STARTED_BY`] holds for `scene_hash` in this build.
+fn started_by(scene_hash: &str) -> String {
+    format!("{} {scene_hash}\n", stored::SOURCE_FINGERPRINT)
+}
+
+/// Whether `dir` holds a checkpoint of `scene_hash` that this build
+/// started (so continuing it gives the bits of an unbroken run, §8.4).
+fn resumable(dir: &Path, scene_hash: &str) -> bool {
+    std::fs::read_to_string(dir.join(STARTED_BY)).is_ok_and(|s| s == started_by(scene_hash))
+        && Checkpoint::read(dir).is_ok_and(|c| c.scene_hash == scene_hash)
+}
+
 /// Runs one scene as `label` into `work/label`: a run that stops is an
 /// [`Outcome`] with its reason, a failure to write outputs an error. An
-/// unobserved run stores its outcome there ([`mps_cases::stored`]); with
-/// `resume`, one this build stored for the same scene is read back instead
-/// of run.
+/// unobserved run writes checkpoints ([`CHECKPOINTS_PER_RUN`]) and stores
+/// its outcome there ([`mps_cases::stored`]); with `resume`, one this build
+/// stored for the same scene is read back instead of run, and one this
+/// build started and left with a checkpoint continues from it.
 fn execute_run(
     work: &Path,
     label: &str,
@@ -522,7 +544,7 @@ fn execute_run(
         dir: dir.clone(),
         wall_s,
     };
-    let scene = match Scene::from_toml_str_with(base, all, None) {
+    let mut scene = match Scene::from_toml_str_with(base, all, None) {
         Ok(s) => s,
         Err(e) => {
             return Ok(outcome(
@@ -534,20 +556,34 @@ fn execute_run(
     };
     let scene_hash = mps_cases::run::scene_hash(&scene);
     let observed = observer.is_some();
-    if resume && !observed {
-        if let Some(s) = stored::load(&dir, &scene_hash) {
-            return Ok(outcome(Some(s.output), s.error, s.wall_s));
+    let mut continued = false;
+    if !observed {
+        if resume {
+            if let Some(s) = stored::load(&dir, &scene_hash) {
+                return Ok(outcome(Some(s.output), s.error, s.wall_s));
+            }
+            continued = resumable(&dir, &scene_hash);
+        }
+        if scene.output.checkpoint_interval == 0.0 {
+            scene.output.checkpoint_interval = scene.numerics.end_time / CHECKPOINTS_PER_RUN;
+        }
+        if !continued {
+            std::fs::create_dir_all(&dir)
+                .and_then(|()| std::fs::write(dir.join(STARTED_BY), started_by(&scene_hash)))
+                .with_context(|| format!("run `{label}`: writing {}", dir.display()))?;
         }
     }
-    let result = run(
-        &scene,
-        RunOptions {
-            out_dir: Some(dir.clone()),
-            observer,
-            ..RunOptions::default()
-        },
-    );
-    let wall_s = start.elapsed().as_secs_f64();
+    let options = RunOptions {
+        out_dir: Some(dir.clone()),
+        observer,
+        ..RunOptions::default()
+    };
+    let result = if continued {
+        mps_cases::run::resume(&dir, Some(&scene), options)
+    } else {
+        run(&scene, options)
+    };
+    let mut wall_s = start.elapsed().as_secs_f64();
     let (output, error) = match result {
         Ok(output) => (output, None),
         Err(e @ RunError::Step { .. }) => {
@@ -562,6 +598,10 @@ fn execute_run(
         }
         Err(e) => return Err(e).with_context(|| format!("run `{label}`")),
     };
+    if continued {
+        // Its summary adds the time before the checkpoint.
+        wall_s = output.summary.wall_time_s;
+    }
     if observed {
         return Ok(outcome(Some(output), error, wall_s));
     }
@@ -1086,6 +1126,67 @@ mod tests {
         assert_ne!(rerun.wall_s, done.wall_s);
         assert_eq!(without_timing(rerun), without_timing(done));
         let _ = std::fs::remove_dir_all(first.work.parent().unwrap());
+    }
+
+    /// A run stopped after a checkpoint (here by a step limit, as a kill
+    /// would) continues from it under `--resume` when this build started it,
+    /// and ends as the unbroken run; a checkpoint another build started is
+    /// not continued.
+    #[test]
+    fn a_resumed_suite_continues_a_stopped_run_from_its_checkpoint() {
+        let spec = RunSpec::new(
+            "dam",
+            scenes::DAM_BREAK,
+            vec![
+                "numerics.particle_spacing=0.0146".into(),
+                "numerics.end_time=0.3".into(),
+                "output.snapshot_interval=0".into(),
+            ],
+        );
+        let mut first = scratch_suite("continue-whole", 1);
+        let whole = first.run_spec(&spec).unwrap();
+        assert!(whole.completed().is_ok(), "{:?}", whole.error);
+
+        let stopped = scratch_suite("continue", 1);
+        let dir = stopped.work.join("dam");
+        let all = settings(&spec.label, &spec.overrides);
+        let mut scene = Scene::from_toml_str_with(spec.base, &all, None).unwrap();
+        scene.output.checkpoint_interval = scene.numerics.end_time / CHECKPOINTS_PER_RUN;
+        let hash = mps_cases::run::scene_hash(&scene);
+        let steps = whole.summary().unwrap().steps;
+        let partial = run(
+            &scene,
+            RunOptions {
+                out_dir: Some(dir.clone()),
+                max_steps: Some(steps / 2),
+                ..RunOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(partial.summary.steps < steps);
+        let at = Checkpoint::read(&dir).unwrap().simulation.steps;
+        assert!(at > 0 && at <= steps / 2, "a checkpoint at step {at}");
+
+        // Another build's checkpoint is not continued.
+        std::fs::write(dir.join(STARTED_BY), "fnv1a64:0 other\n").unwrap();
+        assert!(!resumable(&dir, &hash));
+        std::fs::write(dir.join(STARTED_BY), started_by(&hash)).unwrap();
+        assert!(resumable(&dir, &hash));
+
+        let mut again = Suite::new(
+            Profile::quick(),
+            stopped.reports.clone(),
+            stopped.work.clone(),
+            Box::new(|_| {}),
+            1,
+        );
+        again.resume = true;
+        let continued = again.run_spec(&spec).unwrap();
+        assert!(continued.wall_s >= partial.summary.wall_time_s);
+        assert_eq!(without_timing(continued), without_timing(whole));
+        for s in [&first, &stopped] {
+            let _ = std::fs::remove_dir_all(s.work.parent().unwrap());
+        }
     }
 
     #[test]
