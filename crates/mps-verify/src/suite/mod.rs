@@ -1023,9 +1023,10 @@ fn write_index(
          - Collision: Koshizuka et al. (1998), distance 0.5 l0, restitution 0.2 (literature values, not tuned).\n\
          - Free surface: β = 0.97 (docs/method.md §3.2) where the approximate projection flags the surface; the exact projection flags none (§4).\n\
          - Kernel and radii: quartic spline (the paper's), r_e = 3.1 l0 for every operator (the paper gives no r_e; 2.5, 3.1 and 4.0 and the classic kernel are compared in the speed–accuracy page).\n\
-         - Time step: Courant number 0.1 (docs/method.md §3.6). PPE: CG preconditioned by smoothed-aggregation multigrid (one V(1,1) cycle) to a relative residual of 1e-8.\n\
+         - Time step: Courant number 0.1 (docs/method.md §3.6). PPE: CG preconditioned by smoothed-aggregation multigrid (one V(1,1) cycle; the hierarchy built once every {} solves and followed by particle in between, §5) to a relative residual of 1e-8.\n\
          - Eddy viscosity ν_t = 0.002 m²/s where a run says so (the paper's value for its channel case); otherwise inviscid.\n",
         crate::report::sig(mps_core::Projection::exact().reference_relaxation(), 2),
+        mps_core::config::ppe::DEFAULT_MULTIGRID_REUSE,
     ));
     crate::report::write_page(&suite.page("index.md"), &s)?;
     Ok(())
