@@ -614,6 +614,16 @@ fn execute_run(
     };
     stored::store(&dir, &s)
         .with_context(|| format!("run `{label}`: storing its output in {}", dir.display()))?;
+    // The stored outcome supersedes the last checkpoint (tens of MB for the
+    // largest runs, whose kept multigrid matrix it holds).
+    let checkpoint = Checkpoint::path(&dir);
+    match std::fs::remove_file(&checkpoint) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(e)
+                .with_context(|| format!("run `{label}`: removing {}", checkpoint.display()))
+        }
+        _ => {}
+    }
     Ok(outcome(Some(s.output), s.error, wall_s))
 }
 
@@ -1184,6 +1194,10 @@ mod tests {
         again.resume = true;
         let continued = again.run_spec(&spec).unwrap();
         assert!(continued.wall_s >= partial.summary.wall_time_s);
+        assert!(
+            !Checkpoint::path(&dir).exists(),
+            "the stored outcome replaces the checkpoint"
+        );
         assert_eq!(without_timing(continued), without_timing(whole));
         for s in [&first, &stopped] {
             let _ = std::fs::remove_dir_all(s.work.parent().unwrap());
