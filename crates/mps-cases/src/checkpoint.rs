@@ -309,7 +309,6 @@ persist_fields!(MultigridCache {
 });
 persist_fields!(KeptHierarchy {
     matrix,
-    diag,
     age,
     same_unknowns,
     of_current,
@@ -457,7 +456,6 @@ mod tests {
                             cols: vec![0, 1, 1],
                             vals: vec![4.0, -1.0, 3.5],
                         },
-                        diag: vec![4.0, 3.5],
                         age: 3,
                         same_unknowns: false,
                         of_current: vec![1, u32::MAX, 0],
@@ -558,9 +556,6 @@ mod tests {
         let mut c = sample();
         kept(&mut c).matrix.row_ptr[1] = 4;
         assert!(refused(&c).contains("row 1 ends before it starts"));
-        let mut c = sample();
-        kept(&mut c).diag.pop();
-        assert!(refused(&c).contains("kept multigrid diagonal: 1 values for 2 rows"));
         let mut c = sample();
         kept(&mut c).of_current[1] = 2;
         assert!(refused(&c).contains("kept multigrid unknown 2 of a build with 2"));

@@ -130,11 +130,10 @@ struct Frozen {
     /// continuing itself: the cycle then runs on the build's matrix `a`
     /// whole, finest level included, and nothing is formed again.
     same_unknowns: bool,
-    /// The finest matrix of the build, and the diagonal it was built with.
+    /// The finest matrix of the build.
     a: CsrMatrix,
-    diag: Vec<f64>,
-    /// Whether the levels are still to be built from `a` and `diag`: the
-    /// hierarchy was restored from a [`MultigridCache`].
+    /// Whether the levels are still to be built from `a`: the hierarchy was
+    /// restored from a [`MultigridCache`].
     restored: bool,
     /// The finest level's prolongator as built (rows: the unknowns of that solve).
     p: CsrMatrix,
@@ -174,10 +173,8 @@ pub struct MultigridCache {
 /// cache), so storing the levels themselves is not needed.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct KeptHierarchy {
-    /// The matrix it was built from.
+    /// The matrix it was built from (and with its diagonal).
     pub matrix: CsrMatrix,
-    /// The diagonal it was built with.
-    pub diag: Vec<f64>,
     /// Solves since the build.
     pub age: usize,
     /// Whether every solve since the build had the build's unknowns, each
@@ -190,18 +187,12 @@ pub struct KeptHierarchy {
 
 impl KeptHierarchy {
     /// What is inconsistent in a kept hierarchy read from a file, if
-    /// anything: a square matrix in compressed-row form, a diagonal entry
-    /// per row, and an unknown of the build (or none) for each current one.
+    /// anything: a square matrix in compressed-row form and an unknown of
+    /// the build (or none) for each current one.
     pub fn inconsistency(&self) -> Option<String> {
         let n = self.matrix.n();
         if let Some(e) = self.matrix.structure_error(n) {
             return Some(format!("kept multigrid matrix: {e}"));
-        }
-        if self.diag.len() != n {
-            return Some(format!(
-                "kept multigrid diagonal: {} values for {n} rows",
-                self.diag.len()
-            ));
         }
         self.of_current
             .iter()
@@ -229,7 +220,6 @@ impl Hierarchy {
             setups: self.setups,
             kept: f.active.then(|| KeptHierarchy {
                 matrix: f.a.clone(),
-                diag: f.diag.clone(),
                 age: f.age,
                 same_unknowns: f.same_unknowns,
                 of_current: f.of_current.clone(),
@@ -253,7 +243,6 @@ impl Hierarchy {
         f.active = false;
         if let Some(kept) = &cache.kept {
             f.a.copy_from(&kept.matrix);
-            copy_into(&mut f.diag, &kept.diag);
             copy_into(&mut f.of_current, &kept.of_current);
             f.age = kept.age;
             f.same_unknowns = kept.same_unknowns;
@@ -262,20 +251,17 @@ impl Hierarchy {
         }
     }
 
-    /// Builds the levels of a restored hierarchy from its build's matrix,
-    /// as that build did: the setup counter is taken back to the build's, and
+    /// Builds the levels of a restored hierarchy from its build's matrix and
+    /// that matrix's diagonal, as that build did: the setup counter is taken back to the build's, and
     /// the ρ estimates it leaves in the cache are those the build used or
     /// made (docs/method.md §8.4).
     fn rebuild_restored(&mut self) -> Result<(), SolveError> {
         self.frozen.restored = false;
         self.setups = self.setups.saturating_sub(1);
-        let (a, diag) = (
-            std::mem::take(&mut self.frozen.a),
-            std::mem::take(&mut self.frozen.diag),
-        );
+        let a = std::mem::take(&mut self.frozen.a);
+        let diag: Vec<f64> = (0..a.n()).map(|i| a.diagonal(i)).collect();
         let built = self.build(&a, &diag);
         self.frozen.a = a;
-        self.frozen.diag = diag;
         built?;
         self.frozen.p.copy_from(&self.levels[0].p);
         Ok(())
@@ -286,16 +272,16 @@ impl Hierarchy {
     /// of `a0`, the unknown of the last solve that it continues (`u32::MAX`
     /// for a new one); without it, or when fewer than [`MIN_KEPT`] of the
     /// unknowns are continued, the hierarchy is rebuilt. With `reuse` = 1 this
-    /// is [`Hierarchy::setup`].
+    /// is [`Hierarchy::setup`]. `diag0` is a0's diagonal: a hierarchy
+    /// restored from a [`MultigridCache`] takes it from its build's matrix.
     ///
     /// A reused hierarchy keeps its aggregates, its coarse operators and its
     /// ρ estimates. While every solve since the build has had the build's
     /// unknowns, each continuing itself, nothing is formed again and the
     /// cycle runs on the build's matrix. After that its finest level is
-    /// `a0` itself, smoothed with a0's own
-    /// diagonal; the prolongator's rows follow the unknowns (a new unknown has
-    /// none, so only the smoother acts on it), and the restriction and A P
-    /// are formed again from them. The cycle is then still symmetric and
+    /// `a0` itself, smoothed with a0's own diagonal; the prolongator's rows
+    /// follow the unknowns (a new unknown has none, so only the smoother acts
+    /// on it), and the restriction and A P are formed again from them. The cycle is then still symmetric and
     /// positive definite (a V(1,1) cycle is for any SPD coarse operator), so
     /// CG stays valid; only its iteration count depends on how far the
     /// matrix has moved since the build.
@@ -330,7 +316,6 @@ impl Hierarchy {
             let f = &mut self.frozen;
             f.p.copy_from(&self.levels[0].p);
             f.a.copy_from(a0);
-            copy_into(&mut f.diag, diag0);
             f.same_unknowns = true;
             let n = a0.n() as u32;
             f.of_current.clear();

@@ -28,8 +28,9 @@ use crate::Vec2;
 /// the particles, time and step count, the positions of the last
 /// neighbour-list build (a list rebuilt from them is the same list), the
 /// number density at the start of the step, and what the multigrid
-/// carries between solves. The rest (PPE matrix, unknowns, solver buffers) every step
-/// rebuilds; the pressure solve's warm start is the particles' pressure.
+/// carries between solves. Every step rebuilds the rest (PPE matrix,
+/// unknowns, solver buffers); the pressure solve's warm start is the
+/// particles' pressure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulationState {
     /// The particles, every field.
