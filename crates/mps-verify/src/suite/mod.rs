@@ -1086,6 +1086,19 @@ mod tests {
         )
     }
 
+    /// A second invocation on `suite`'s folders, with `--resume` or not.
+    fn invoked_again(suite: &Suite, resume: bool) -> Suite {
+        let mut s = Suite::new(
+            Profile::quick(),
+            suite.reports.clone(),
+            suite.work.clone(),
+            Box::new(|_| {}),
+            1,
+        );
+        s.resume = resume;
+        s
+    }
+
     /// An outcome without what depends on the machine's load and the
     /// folder: wall times and the output directory.
     fn without_timing(mut o: Outcome) -> Outcome {
@@ -1114,17 +1127,7 @@ mod tests {
         let mut first = scratch_suite("resume", 1);
         let done = first.run_spec(&dam("0.3")).unwrap();
         assert!(done.completed().is_ok(), "{:?}", done.error);
-        let again = |resume: bool| {
-            let mut s = Suite::new(
-                Profile::quick(),
-                first.reports.clone(),
-                first.work.clone(),
-                Box::new(|_| {}),
-                1,
-            );
-            s.resume = resume;
-            s
-        };
+        let again = |resume: bool| invoked_again(&first, resume);
         // Read back, not run: the same outcome to the wall time.
         let mut resumed = again(true);
         resumed.prefetch(&[dam("0.3")]).unwrap();
@@ -1184,15 +1187,7 @@ mod tests {
         std::fs::write(dir.join(STARTED_BY), started_by(&hash)).unwrap();
         assert!(resumable(&dir, &hash));
 
-        let mut again = Suite::new(
-            Profile::quick(),
-            stopped.reports.clone(),
-            stopped.work.clone(),
-            Box::new(|_| {}),
-            1,
-        );
-        again.resume = true;
-        let continued = again.run_spec(&spec).unwrap();
+        let continued = invoked_again(&stopped, true).run_spec(&spec).unwrap();
         assert!(continued.wall_s >= partial.summary.wall_time_s);
         assert!(
             !Checkpoint::path(&dir).exists(),
