@@ -451,20 +451,23 @@ impl ExactProjection {
         self.assembly.unknowns()
     }
 
-    /// The wall particle whose pressure each dummy takes (nearest, lowest
-    /// index on a tie), and its hydrostatic offset h_d = ρ g (y_wall − y_d),
-    /// so that a hydrostatic field is one the gradient of the fluid next to
-    /// the walls sees whole (§4.3).
+    /// The wall particle whose pressure each dummy takes (nearest within
+    /// the neighbour list's search radius, lowest index on a tie), and its
+    /// hydrostatic offset h_d = ρ g (y_wall − y_d), so that a hydrostatic
+    /// field is one the gradient of the fluid next to the walls sees whole
+    /// (§4.3). Pairs in the skin beyond that radius are listed or not by
+    /// when the list was built, so they must not decide (§2.1).
     fn dummy_owners(&mut self, inp: &PpeInput<'_>) {
         let (pos, nb, kind) = (inp.pos, inp.neighbours, inp.kind);
         let n = pos.len();
+        let radius2 = nb.radius() * nb.radius();
         self.owner.clear();
         self.owner.resize(n, u32::MAX);
         self.owner.par_iter_mut().enumerate().for_each(|(d, o)| {
             if kind[d] != Kind::Dummy {
                 return;
             }
-            let mut best = f64::INFINITY;
+            let mut best = radius2;
             for &j in nb.of(d) {
                 let r2 = (pos[j as usize] - pos[d]).norm_squared();
                 if kind[j as usize] == Kind::Wall && r2 < best {
