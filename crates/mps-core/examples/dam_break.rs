@@ -9,7 +9,8 @@
 //! ```text
 //! cargo run --release -p mps-core --example dam_break -- \
 //!     [--spacings 0.025,0.0125,0.005] [--preconditioner jacobi|amg|both] \
-//!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both] [--multigrid-reuse 8]
+//!     [--threads 1] [--end 0.3] [--scheme paper|consistent|both] [--multigrid-reuse 8] \
+//!     [--skins 0.2]
 //! ```
 //!
 //! `--scheme consistent` (the default) is `Method::with_consistent_scheme`,
@@ -18,11 +19,15 @@
 //! approximate projection, number-density source, negative pressures
 //! clamped, `docs/method.md` §3.3). `--multigrid-reuse N` builds the AMG
 //! hierarchy once every N solves (`multigrid_reuse`, `docs/method.md` §5).
+//! `--skins` runs each case once per neighbour-list skin (in l0; the lists
+//! are rebuilt once a particle has moved half of it, `docs/method.md` §2.1):
+//! the skin changes the cost only, so every skin prints the same state hash.
 //!
 //! Prints one table row per run: particles (walls and dummies included),
 //! steps done, µs per particle-step (wall time of `Simulation::step` ÷
 //! particles × steps), the PPE solve's share of it (and the AMG setup's
-//! share), iterations per solve, the other load on the machine, and how the
+//! share), the steps in which the neighbour lists were rebuilt (at least
+//! once), iterations per solve, the other load on the machine, and how the
 //! run ended (a step error is printed, not hidden), and a hash of the final
 //! state's bits (equal hashes: the same results, bit for bit).
 
@@ -37,7 +42,13 @@ use std::time::{Duration, Instant};
 use support::{machine_busy_time, process_cpu_time, state_hash};
 
 /// The dam-break particles and solver options at spacing `l0` with Δt `dt`.
-fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme, reuse: usize) -> Simulation {
+fn dam_break(l0: f64, dt: f64, choice: Choice) -> Simulation {
+    let Choice {
+        pre,
+        scheme,
+        reuse,
+        skin,
+    } = choice;
     let radii = Radii {
         number_density: 2.1,
         laplacian: 3.1,
@@ -60,6 +71,7 @@ fn dam_break(l0: f64, dt: f64, pre: Preconditioner, scheme: Scheme, reuse: usize
         Scheme::Paper => cfg.method.with_paper_scheme(),
         _ => cfg.method.with_consistent_scheme(),
     };
+    cfg.skin = skin;
     cfg.bounds = Some(Bounds {
         min: [-0.1, -0.1],
         max: [1.1, 2.0],
@@ -80,9 +92,11 @@ struct Row {
     l0: f64,
     pre: Preconditioner,
     scheme: Scheme,
+    skin: f64,
     particles: usize,
     fluid: usize,
     steps: usize,
+    rebuild_steps: usize,
     wall: Duration,
     stages: mps_core::StageTimes,
     iterations: usize,
@@ -98,23 +112,26 @@ struct Choice {
     pre: Preconditioner,
     scheme: Scheme,
     reuse: usize,
+    /// Neighbour-list skin, in l0.
+    skin: f64,
 }
 
 fn run(l0: f64, dt: f64, end: f64, choice: Choice, threads: usize) -> Row {
-    let Choice { pre, scheme, reuse } = choice;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut sim = dam_break(l0, dt, pre, scheme, reuse);
+        let mut sim = dam_break(l0, dt, choice);
         let mut row = Row {
             l0,
-            pre,
-            scheme,
+            pre: choice.pre,
+            scheme: choice.scheme,
+            skin: choice.skin,
             particles: sim.particles.len(),
             fluid: sim.particles.count(mps_core::Kind::Fluid),
             steps: 0,
+            rebuild_steps: 0,
             wall: Duration::ZERO,
             stages: mps_core::StageTimes::default(),
             iterations: 0,
@@ -125,11 +142,18 @@ fn run(l0: f64, dt: f64, end: f64, choice: Choice, threads: usize) -> Row {
         };
         let n_steps = (end / dt).round() as usize;
         let (cpu0, busy0) = (process_cpu_time(), machine_busy_time());
+        // Where the lists were last built, compared after each step, untimed.
+        let mut built_at = sim.neighbours().built_at().to_vec();
         for _ in 0..n_steps {
             let t = Instant::now();
             match sim.step() {
                 Ok(rec) => {
                     row.wall += t.elapsed();
+                    if sim.neighbours().built_at() != built_at.as_slice() {
+                        row.rebuild_steps += 1;
+                        built_at.clear();
+                        built_at.extend_from_slice(sim.neighbours().built_at());
+                    }
                     row.steps += 1;
                     row.stages += rec.timing;
                     row.iterations += rec.ppe_iterations;
@@ -193,6 +217,9 @@ struct Args {
     /// Solves per build of the AMG hierarchy (1: rebuilt every solve).
     #[arg(long, default_value_t = mps_core::config::ppe::DEFAULT_MULTIGRID_REUSE)]
     multigrid_reuse: usize,
+    /// Neighbour-list skins, in l0 (default: the solver's).
+    #[arg(long, value_delimiter = ',')]
+    skins: Option<Vec<f64>>,
 }
 
 fn main() {
@@ -210,25 +237,42 @@ fn main() {
         s => vec![s],
     };
     let reuse = args.multigrid_reuse;
+    let skins = args
+        .skins
+        .unwrap_or_else(|| vec![mps_core::Method::default().skin]);
+    if let Some(bad) = skins.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+        eprintln!("--skins: {bad} is not a skin; give lengths in l0, 0 or more (e.g. 0.2,0.4)");
+        std::process::exit(2);
+    }
     println!(
         "dam break, {threads} thread(s), end time {end} s, multigrid hierarchy built every {reuse} solve(s)"
     );
     println!(
         "| spacing m | Δt ms | scheme | preconditioner | particles | fluid | steps | µs/particle-step | \
-         ms/step | PPE solve % | AMG setup % | neighbours % | predict % | ppe_assembly % | correct % |          iterations/solve (max) | other load (cores) | outcome | state hash |"
+         ms/step | PPE solve % | AMG setup % | neighbours % | predict % | ppe_assembly % | correct % | \
+         skin l0 | steps rebuilding lists | iterations/solve (max) | other load (cores) | outcome | state hash |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for &l0 in &spacings {
         // The pairs (l0, Δt) timed: 0.025 → 1.0 ms, 0.0125 → 0.5 ms, 0.005 → 0.2 ms.
         let dt = 0.04 * l0;
-        for (&scheme, &pre) in schemes
+        for ((&scheme, &pre), &skin) in schemes
             .iter()
             .flat_map(|s| pres.iter().map(move |p| (s, p)))
+            .flat_map(|sp| skins.iter().map(move |k| (sp, k)))
         {
-            let r = run(l0, dt, end, Choice { pre, scheme, reuse }, threads);
+            let choice = Choice {
+                pre,
+                scheme,
+                reuse,
+                skin,
+            };
+            let r = run(l0, dt, end, choice, threads);
             let w = r.wall.as_secs_f64();
             println!(
-                "| {} | {:.2} | {:?} | {:?} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} ({}) | {:.2} | {} | {:016x} |",
+                "| {} | {:.2} | {:?} | {:?} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {} | {:.1} ({}) | {:.2} | {} | {:016x} |",
                 r.l0,
                 dt * 1e3,
                 r.scheme,
@@ -244,6 +288,8 @@ fn main() {
                 100.0 * r.stages.predict.as_secs_f64() / w,
                 100.0 * r.stages.ppe_assembly.as_secs_f64() / w,
                 100.0 * r.stages.correct.as_secs_f64() / w,
+                r.skin,
+                r.rebuild_steps,
                 r.iterations as f64 / r.steps.max(1) as f64,
                 r.max_iterations,
                 r.others.map_or(f64::NAN, |o| o.as_secs_f64() / w),
