@@ -252,9 +252,9 @@ impl Hierarchy {
     }
 
     /// Builds the levels of a restored hierarchy from its build's matrix and
-    /// that matrix's diagonal, as that build did: the setup counter is taken back to the build's, and
-    /// the ρ estimates it leaves in the cache are those the build used or
-    /// made (docs/method.md §8.4).
+    /// that matrix's diagonal, as that build did: the setup counter is taken
+    /// back to the build's, and the ρ estimates it leaves in the cache are
+    /// those the build used or made (docs/method.md §8.4).
     fn rebuild_restored(&mut self) -> Result<(), SolveError> {
         self.frozen.restored = false;
         self.setups = self.setups.saturating_sub(1);
