@@ -240,9 +240,16 @@ fn main() {
     let skins = args
         .skins
         .unwrap_or_else(|| vec![mps_core::Method::default().skin]);
-    if let Some(bad) = skins.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
-        eprintln!("--skins: {bad} is not a skin; give lengths in l0, 0 or more (e.g. 0.2,0.4)");
-        std::process::exit(2);
+    // The solver's own check of the option, before any run starts.
+    for &skin in &skins {
+        let method = mps_core::Method {
+            skin,
+            ..SolverConfig::water(1.0, 1.0).method
+        };
+        if let Err(e) = method.validate() {
+            eprintln!("--skins: {e}");
+            std::process::exit(2);
+        }
     }
     println!(
         "dam break, {threads} thread(s), end time {end} s, multigrid hierarchy built every {reuse} solve(s)"

@@ -281,10 +281,10 @@ impl Hierarchy {
     /// cycle runs on the build's matrix. After that its finest level is
     /// `a0` itself, smoothed with a0's own diagonal; the prolongator's rows
     /// follow the unknowns (a new unknown has none, so only the smoother acts
-    /// on it), and the restriction and A P are formed again from them. The cycle is then still symmetric and
-    /// positive definite (a V(1,1) cycle is for any SPD coarse operator), so
-    /// CG stays valid; only its iteration count depends on how far the
-    /// matrix has moved since the build.
+    /// on it), and the restriction and A P are formed again from them. The
+    /// cycle is then still symmetric and positive definite (a V(1,1) cycle is
+    /// for any SPD coarse operator), so CG stays valid; only its iteration
+    /// count depends on how far the matrix has moved since the build.
     pub fn setup_reused(
         &mut self,
         a0: &CsrMatrix,
